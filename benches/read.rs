@@ -1,7 +1,7 @@
 //! Reading to ticks on the one-hour reference patrol (issue 3: at least 10× faster than the
 //! official Python readers, `benches/python_reference.py`): open the recording and sample the
 //! husky profile's topics onto a 10 Hz grid, the path `analyse_file` takes up to the
-//! [`Ticks`](robot_vitals::sampling::Ticks). Reported twice: as MB/s of the file and as
+//! [`Ticks`](robot_vitals::inputs::Ticks). Reported twice: as MB/s of the file and as
 //! messages/s on the mapped topics.
 //!
 //! The recording (~69 MB) is simulated once into `$TMPDIR/robot-vitals-bench/patrol_1h.mcap`
@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording;
-use robot_vitals::sampling::{self, Input, Ticks};
+use robot_vitals::sampling;
 use robot_vitals::sim::{self, Condition, Scenario, SimConfig};
 
 /// The one-hour patrol, simulated on first use.

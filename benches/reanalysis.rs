@@ -5,9 +5,9 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robot_vitals::analysis::Analysis;
+use robot_vitals::inputs::{Input, InputStatus, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::{Pose2, Scan};
-use robot_vitals::sampling::{Input, InputStatus, Ticks};
 use robot_vitals::vitals::{self, Stage};
 
 /// One hour of a patrol between (0, 0) and (20, 0) at 0.5 m/s, ticks at 10 Hz, a 541-beam scan

@@ -12,8 +12,8 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use crate::health::{self, AdverseEvent};
+use crate::inputs::Ticks;
 use crate::profile::Profile;
-use crate::sampling::Ticks;
 use crate::vitals::{Context, REGISTRY, Stage, Vital};
 
 /// Whether going from `old` to `new` needs the recording read again (the tick grid or the

@@ -2,9 +2,9 @@
 
 use std::fmt::Write as _;
 
+use crate::inputs::Input;
 use crate::profile::Profile;
 use crate::recording::{RecordingInfo, same_topic};
-use crate::sampling::Input;
 use crate::vitals::REGISTRY;
 
 /// Whether `input` can be filled from `info` under `profile`; if not, why not.

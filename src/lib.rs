@@ -33,6 +33,7 @@ pub mod batch;
 pub mod cli;
 pub mod fit;
 pub mod health;
+pub mod inputs;
 pub mod inspect;
 pub mod profile;
 pub mod recording;

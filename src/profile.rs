@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
-use crate::sampling::Input;
+use crate::inputs::Input;
 use crate::vitals::{self, ParamKind};
 
 /// The profiles built into the binary, by name.

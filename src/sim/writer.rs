@@ -127,8 +127,8 @@ impl Recorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::inputs::Input;
     use crate::profile::Profile;
-    use crate::sampling::Input;
 
     #[test]
     fn topics_are_the_husky_profiles() {

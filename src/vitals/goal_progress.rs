@@ -1,7 +1,7 @@
 //! Goal progress ḋ_g (§IV-A): is the robot closing on its goal at the speed it should?
 
 use super::{Context, Global, ParamKind, ParamSpec, Stage, Vital, finite, logistic};
-use crate::sampling::{Input, Ticks};
+use crate::inputs::{Input, Ticks};
 
 /// The matched-filter template over the last ten signals, newest first (§IV-A): the response of
 /// an ideal approach, ramping up and back down so that one odd tick does not dominate.

@@ -1,7 +1,7 @@
 //! Jerk along z, ȧ_z (§IV-B): is the robot being shaken (rough terrain, bumps, near-topples)?
 
 use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite};
-use crate::sampling::{Input, Ticks};
+use crate::inputs::{Input, Ticks};
 
 /// Jerk: the rate of change of the IMU's mean z acceleration between ticks.
 pub struct Jerk;

@@ -4,8 +4,8 @@
 use rayon::prelude::*;
 
 use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite, logistic};
+use crate::inputs::{Input, Ticks};
 use crate::recording::Scan;
-use crate::sampling::{Input, Ticks};
 
 /// Laser noise: Immerkær's σ of the scan drawn into an occupancy image.
 pub struct LaserNoise;

@@ -2,7 +2,7 @@
 //! the wheels slip?
 
 use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
-use crate::sampling::{Input, Ticks};
+use crate::inputs::{Input, Ticks};
 
 /// Localisation: the rate of change of the distance between raw and fused positions.
 pub struct Localisation;

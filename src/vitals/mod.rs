@@ -23,8 +23,8 @@ pub use laser_noise::{LaserNoise, noise_sigma, noise_sigma_dense};
 pub use localisation::Localisation;
 pub use velocity::Velocity;
 
+use crate::inputs::{Input, Ticks};
 use crate::profile::{ParamValue, Profile, RobotSettings};
-use crate::sampling::{Input, Ticks};
 
 /// Every vital, in the paper's order; the order of the CSV columns and of the viewer's rows.
 pub static REGISTRY: &[&dyn Vital] = &[&GoalProgress, &Jerk, &Localisation, &Velocity, &LaserNoise];

@@ -1,7 +1,7 @@
 //! Velocity ẋ (§IV-D): is the robot stalled, or running away faster than it can drive?
 
 use super::{Context, Global, ParamKind, ParamSpec, Stage, Vital, finite, logistic, run_length_s};
-use crate::sampling::{Input, Ticks};
+use crate::inputs::{Input, Ticks};
 
 /// Velocity: the planar speed of the fused position between ticks.
 pub struct Velocity;
