@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
     let mut analysis = Analysis::new(ticks, &base);
     let velocity = vitals::by_id("velocity").expect("velocity");
     let mut changed = base.clone();
-    vitals::set_param(&mut changed, velocity, "a", 2.0);
+    changed.set_param(velocity, "a", 2.0);
 
     // The cache must recompute only velocity's P, the combination and the health.
     let changes = analysis.update(&changed);
@@ -71,7 +71,7 @@ fn bench(c: &mut Criterion) {
 
     let jerk = vitals::by_id("jerk").expect("jerk");
     let mut sigma = base.clone();
-    vitals::set_param(&mut sigma, jerk, "imu_window_s", 0.5);
+    sigma.set_param(jerk, "imu_window_s", 0.5);
     c.bench_function("reanalysis_1h_10hz_jerk_window_signal_stage", |b| {
         b.iter(|| {
             flip = !flip;

@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::health::{self, AdverseEvent};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
-use crate::vitals::{Context, REGISTRY, Stage, Vital};
+use crate::vitals::{Stage, Vital, registry};
 
 /// Whether going from `old` to `new` needs the recording read again (the tick grid or the
 /// inputs change), rather than an [`Analysis::update`].
@@ -108,7 +108,7 @@ fn observability(vital: &dyn Vital, ticks: &Ticks) -> Observability {
 }
 
 fn stage_key(vital: &dyn Vital, profile: &Profile, dt_s: f64, stage: Stage) -> Vec<f64> {
-    let ctx = Context::new(vital, profile, dt_s);
+    let ctx = profile.context(vital, dt_s);
     let mut key = vec![dt_s];
     key.extend(vital.params().iter().filter(|s| s.stage == stage).map(|s| ctx.param(s.key)));
     key.extend(vital.globals().iter().filter(|(s, _)| *s == stage).map(|(_, g)| g.value(&profile.robot)));
@@ -118,12 +118,12 @@ fn stage_key(vital: &dyn Vital, profile: &Profile, dt_s: f64, stage: Stage) -> V
 impl Analysis {
     /// Analyses `ticks` under `profile`.
     pub fn new(ticks: Arc<Ticks>, profile: &Profile) -> Self {
-        let observability = REGISTRY.iter().map(|v| observability(*v, &ticks)).collect();
+        let observability = registry().iter().map(|v| observability(*v, &ticks)).collect();
         let mut analysis = Self {
             ticks,
             profile: profile.clone(),
             observability,
-            vitals: vec![VitalCache::default(); REGISTRY.len()],
+            vitals: vec![VitalCache::default(); registry().len()],
             combine_key: None,
             p_suffering: Vec::new(),
             health_key: None,
@@ -143,8 +143,8 @@ impl Analysis {
     pub fn update(&mut self, profile: &Profile) -> Changes {
         let ticks = &*self.ticks;
         let dt = ticks.dt_s;
-        let mut changes = Changes { vitals: vec![None; REGISTRY.len()], ..Default::default() };
-        for (i, vital) in REGISTRY.iter().enumerate() {
+        let mut changes = Changes { vitals: vec![None; registry().len()], ..Default::default() };
+        for (i, vital) in registry().iter().enumerate() {
             let cache = &mut self.vitals[i];
             if self.observability[i] != Observability::Observed {
                 if cache.series.signal.len() != ticks.len() {
@@ -157,7 +157,7 @@ impl Analysis {
                 }
                 continue;
             }
-            let ctx = Context::new(*vital, profile, dt);
+            let ctx = profile.context(*vital, dt);
             let mut dirty = false;
             for stage in [Stage::Signal, Stage::Event, Stage::Probability] {
                 let slot = match stage {
@@ -191,13 +191,13 @@ impl Analysis {
 
         // P(suffering): the enabled, observed vitals with their weights.
         let mut combine_key = vec![profile.health.combine as u8 as f64];
-        for (i, vital) in REGISTRY.iter().enumerate() {
+        for (i, vital) in registry().iter().enumerate() {
             let on = profile.enabled(vital.id()) && self.observability[i] == Observability::Observed;
             combine_key.extend([f64::from(u8::from(on)), profile.weight(vital.id())]);
         }
         let vitals_changed = changes.vitals.iter().any(Option::is_some);
         if vitals_changed || self.combine_key.as_ref() != Some(&combine_key) {
-            let members: Vec<(f64, &[Option<f64>])> = REGISTRY
+            let members: Vec<(f64, &[Option<f64>])> = registry()
                 .iter()
                 .enumerate()
                 .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
@@ -225,7 +225,7 @@ impl Analysis {
         let events_key = vec![profile.health.alarm_below, self.end.ticks as f64];
         if changes.health || vitals_changed || self.events_key.as_ref() != Some(&events_key) {
             let n = self.end.ticks;
-            let members: Vec<(&str, &[Option<f64>])> = REGISTRY
+            let members: Vec<(&str, &[Option<f64>])> = registry()
                 .iter()
                 .enumerate()
                 .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
@@ -296,7 +296,7 @@ impl Analysis {
         let defined: Vec<f64> = self.health().iter().flatten().copied().collect();
         let average = (!defined.is_empty()).then(|| defined.iter().sum::<f64>() / defined.len() as f64);
         let lowest = defined.iter().copied().reduce(f64::min);
-        let mean_p = REGISTRY
+        let mean_p = registry()
             .iter()
             .enumerate()
             .map(|(i, v)| {
@@ -314,7 +314,7 @@ impl Analysis {
             adverse_events: self.events.clone(),
             adverse_seconds: self.events.iter().map(|e| e.end_s - e.start_s + self.ticks.dt_s).sum(),
             mean_p,
-            unobserved: REGISTRY
+            unobserved: registry()
                 .iter()
                 .zip(&self.observability)
                 .filter_map(|(v, o)| match o {
@@ -335,6 +335,45 @@ pub struct VitalView<'a> {
     pub event: &'a [Option<f64>],
     /// Stage 3.
     pub p: &'a [Option<f64>],
+}
+
+impl<'a> VitalView<'a> {
+    /// The series of `stage`.
+    pub fn stage(self, stage: Stage) -> &'a [Option<f64>] {
+        match stage {
+            Stage::Signal => self.signal,
+            Stage::Event => self.event,
+            Stage::Probability => self.p,
+        }
+    }
+}
+
+/// A scalar series of an analysis, named by what it is rather than by where it is drawn: one
+/// stage of one vital (registry index), the combined P(suffering), or the health.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SeriesKey {
+    /// A vital's stage.
+    Vital {
+        /// The vital's index in [`crate::vitals::registry`].
+        index: usize,
+        /// The stage.
+        stage: Stage,
+    },
+    /// P(suffering), the vitals combined.
+    PSuffering,
+    /// The health.
+    Health,
+}
+
+impl SeriesKey {
+    /// The values of this series in `analysis`, one per analysed tick.
+    pub fn values(self, analysis: &Analysis) -> &[Option<f64>] {
+        match self {
+            Self::Vital { index, stage } => analysis.vital(index).stage(stage),
+            Self::PSuffering => analysis.p_suffering(),
+            Self::Health => analysis.health(),
+        }
+    }
 }
 
 /// The numbers `analyze` prints and `batch` tabulates.
@@ -382,14 +421,28 @@ pub fn end_of_task(ticks: &Ticks, tolerance_m: f64) -> End {
     End { ticks: ticks.len(), reached: false, t_comp_s: None }
 }
 
+/// Why [`analyse_file`] gave no analysis: the recording could not be opened, or opened but
+/// gave no ticks. The inner error is shown in the message rather than as a source, so that a
+/// chain printer (`{:#}`) names each cause once.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalyseError {
+    /// Opening failed: no such file, not a recording, a header that cannot be read.
+    #[error("opening the recording: {0}")]
+    Open(crate::recording::RecordingError),
+    /// Reading the messages onto the tick grid failed.
+    #[error("sampling the recording: {0}")]
+    Sample(crate::sampling::SamplingError),
+}
+
 /// Opens the recording at `path`, samples it under `profile` and analyses it: what every
 /// command starts with. `progress` gets the fraction read.
 pub fn analyse_file(
     path: &std::path::Path,
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
-) -> Result<(crate::recording::RecordingInfo, Analysis), crate::sampling::SamplingError> {
-    let mut recording = crate::recording::open(path)?;
-    let ticks = crate::sampling::sample(recording.as_mut(), profile, progress)?;
+) -> Result<(crate::recording::RecordingInfo, Analysis), AnalyseError> {
+    let mut recording = crate::recording::open(path).map_err(AnalyseError::Open)?;
+    let ticks =
+        crate::sampling::sample(recording.as_mut(), profile, progress).map_err(AnalyseError::Sample)?;
     Ok((recording.info().clone(), Analysis::new(Arc::new(ticks), profile)))
 }

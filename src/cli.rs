@@ -151,6 +151,15 @@ pub fn load_profile(spec: &str) -> Result<(Profile, String)> {
     Ok((profile, source))
 }
 
+/// Reads the recording (with a progress bar) and opens the tuning window on it.
+#[cfg(feature = "gui")]
+fn tune(recording: &std::path::Path, profile: &str) -> Result<()> {
+    let bar = progress_bar("reading");
+    let tuner = crate::app::tuner::Tuner::load(recording, profile, &mut fraction_on(&bar))?;
+    bar.finish_and_clear();
+    crate::app::run(tuner)
+}
+
 fn analyze(recording: PathBuf, profile: String, out: Option<PathBuf>) -> Result<()> {
     let (profile, source) = load_profile(&profile)?;
     let bar = progress_bar("reading");
@@ -368,7 +377,7 @@ pub fn main() -> ExitCode {
         Command::Analyze { recording, profile, out } => analyze(recording, profile, out),
         Command::Inspect { recording, profile } => inspect(recording, profile),
         #[cfg(feature = "gui")]
-        Command::Tune { recording, profile } => crate::app::run(&recording, &profile),
+        Command::Tune { recording, profile } => tune(&recording, &profile),
         #[cfg(feature = "viz")]
         Command::Replay { recording, profile, with_raw, rerun } => {
             replay(recording, profile, with_raw, &rerun)

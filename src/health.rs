@@ -7,9 +7,34 @@
 //! `docs/vitals.md` says more; the tool keeps the paper's definition and shows P(suffering)
 //! beside H so that the case is visible.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::profile::Combine;
+/// How the vitals' P(suffering) combine into one, before the entropy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Combine {
+    /// Σ w_v·P_v / Σ w_v: the paper's η with P(v) = w_v = 1 (§III-C).
+    #[default]
+    Mean,
+    /// The largest P_v: one vital can sound the alarm alone.
+    Max,
+    /// 1 − Π (1 − P_v): independent causes of suffering.
+    NoisyOr,
+}
+
+impl Combine {
+    /// Every mode, the paper's first.
+    pub const ALL: [Combine; 3] = [Self::Mean, Self::Max, Self::NoisyOr];
+
+    /// The profile's spelling (`mean`, `max`, `noisy_or`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Mean => "mean",
+            Self::Max => "max",
+            Self::NoisyOr => "noisy_or",
+        }
+    }
+}
 
 /// P(suffering) of one tick from the vitals observed at it: (weight, P) pairs.
 pub fn combine(mode: Combine, observed: impl Iterator<Item = (f64, f64)>) -> Option<f64> {

@@ -2,29 +2,46 @@
 //! Vitals and Robot Health: Towards Systematically Quantifying Runtime Performance Degradation
 //! in Robots Under Adverse Conditions*, computed from ROS recordings.
 //!
-//! How the parts fit, in the order data flows:
+//! How the parts fit, in the order data flows, with the types that pass between them:
+//!
+//! ```text
+//! recording ──RawMessage──▶ sampling ──Ticks──▶ vitals ──VitalSeries──▶ health ──▶ analysis
+//!  (bytes)    (Decoded)     (profile)  (inputs)  (signal, event, P)   (P, H, events)  │
+//!                                                                                    ▼
+//!                              report (CSV, JSON) · batch · fit · viz (Rerun chunks) · app
+//! ```
 //!
 //! - [`recording`] opens a recording (ROS 2 MCAP file or rosbag2 directory, ROS 1 bag, MCAP with
-//!   ROS 1 payloads) and streams its raw messages; [`recording::messages`] decodes the few types
-//!   the vitals read.
-//! - [`profile`] is the robot profile (YAML): which topic fills which role, and every constant.
-//! - [`sampling`] turns the message stream into the sampled inputs on the tick grid
-//!   ([`sampling::Ticks`]), zero-order held.
-//! - [`vitals`] holds one file per vital behind the [`vitals::Vital`] trait
-//!   (signal → event → P(suffering | event)).
-//! - [`health`] combines the vitals into P(suffering) and the entropy health, and finds the
-//!   adverse events.
+//!   ROS 1 payloads) and streams its [`recording::RawMessage`]s; its `messages` module decodes
+//!   the few types the vitals read into a [`recording::Decoded`].
+//! - [`settings`] holds the profile's settings as plain data; [`profile`] reads, checks and
+//!   writes them (YAML), with one table of the non-vital settings ([`profile::SETTINGS`]).
+//! - [`sampling`] turns the message stream into the sampled inputs on the tick grid, zero-order
+//!   held: an [`inputs::Ticks`]. [`inputs`] holds that type with [`inputs::Input`] (a role a
+//!   topic fills) and [`inputs::InputStatus`], so that neither the vitals nor the profile depend
+//!   on how a recording is read.
+//! - [`vitals`] holds one file per vital behind the [`vitals::Vital`] trait (signal → event →
+//!   P(suffering | event), the P by the vital's [`vitals::Curve`]), read from [`inputs::Ticks`]
+//!   through a [`vitals::Context`] made of the vital's own settings and the robot's. Every part
+//!   below iterates [`vitals::registry`], so a new vital is one file and one line.
+//! - [`health`] is pure maths: the vitals' P combined into P(suffering), the entropy health,
+//!   and the adverse events where it falls below the alarm level.
 //! - [`analysis`] ties these together for one recording and one profile, caching each stage so
-//!   that a changed constant recomputes only what depends on it.
+//!   that a changed constant recomputes only what depends on it; its series are named by
+//!   [`analysis::SeriesKey`] (vital and stage, P(suffering), health).
 //! - [`report`] prints the summary and writes the per-tick CSV and JSON; [`inspect`] lists a
 //!   recording's topics and what a profile can compute from them.
 //! - [`batch`] scores a whole experiment (one row per recording, Spearman's ρ of health and
 //!   T_comp, a plot); [`fit`] fits a profile to a new robot from its own recordings; [`stats`]
 //!   holds the statistics they share.
 //! - [`sim`] is a small kinematic simulator that writes real ROS 2 MCAP recordings.
-//! - `viz` (feature `viz`) sends an analysis to Rerun; `app` (feature `gui`) is the tuning
-//!   window: the Rerun viewer with a side panel that retunes the profile live.
-//! - [`cli`] is the command line; `main.rs` only calls it.
+//! - `viz` (feature `viz`) turns an analysis into Rerun chunks; `app` (feature `gui`) is the
+//!   tuning window: the Rerun viewer with a side panel that retunes the profile live, over a
+//!   session (`app::tuner::Tuner`) that knows nothing of egui.
+//! - [`cli`] is the command line: it loads what a command needs (with its progress bar) and
+//!   hands it to the part that does the work; `main.rs` only calls it.
+//!
+//! No module imports one that imports it back: the arrows above are the only direction.
 
 pub mod analysis;
 #[cfg(feature = "gui")]
@@ -39,6 +56,7 @@ pub mod profile;
 pub mod recording;
 pub mod report;
 pub mod sampling;
+pub mod settings;
 pub mod sim;
 pub mod stats;
 pub mod vitals;

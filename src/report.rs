@@ -8,15 +8,15 @@ use serde_json::{Value, json};
 
 use crate::analysis::{Analysis, Observability};
 use crate::recording::RecordingInfo;
-use crate::vitals::REGISTRY;
+use crate::vitals::{Stage, registry};
 
 /// The CSV header: `time_s`, then `<id>.signal`, `<id>.event`, `<id>.p` per vital in registry
 /// order, then `p_suffering`, `health`.
 pub fn csv_header() -> Vec<String> {
     let mut columns = vec!["time_s".to_owned()];
-    for v in REGISTRY {
-        for stage in ["signal", "event", "p"] {
-            columns.push(format!("{}.{stage}", v.id()));
+    for v in registry() {
+        for stage in Stage::ALL {
+            columns.push(format!("{}.{}", v.id(), stage.column()));
         }
     }
     columns.extend(["p_suffering".to_owned(), "health".to_owned()]);
@@ -27,23 +27,25 @@ fn cell(v: Option<f64>) -> String {
     v.map(|v| format!("{v}")).unwrap_or_default()
 }
 
-/// Writes one row per tick; an unobserved value is an empty cell.
+/// Writes one row per tick; an unobserved value is an empty cell. Numbers are written in
+/// Rust's shortest round-trip form, so that a value read back is the value computed.
 pub fn write_csv(analysis: &Analysis, out: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(out, "{}", csv_header().join(","))?;
+    let mut csv = csv::Writer::from_writer(out);
+    csv.write_record(csv_header())?;
     let ticks = analysis.ticks();
-    let views: Vec<_> = (0..REGISTRY.len()).map(|i| analysis.vital(i)).collect();
+    let views: Vec<_> = (0..registry().len()).map(|i| analysis.vital(i)).collect();
     let (p, h) = (analysis.p_suffering(), analysis.health());
-    let mut line = String::new();
+    let mut row = Vec::with_capacity(3 + 3 * views.len());
     for k in 0..analysis.len() {
-        line.clear();
-        let _ = write!(line, "{}", ticks.time_s(k));
+        row.clear();
+        row.push(format!("{}", ticks.time_s(k)));
         for v in &views {
-            let _ = write!(line, ",{},{},{}", cell(v.signal[k]), cell(v.event[k]), cell(v.p[k]));
+            row.extend(Stage::ALL.map(|s| cell(v.stage(s)[k])));
         }
-        let _ = write!(line, ",{},{}", cell(p[k]), cell(h[k]));
-        writeln!(out, "{line}")?;
+        row.extend([cell(p[k]), cell(h[k])]);
+        csv.write_record(&row)?;
     }
-    Ok(())
+    csv.flush()
 }
 
 fn series(values: &[Option<f64>]) -> Value {
@@ -54,17 +56,14 @@ fn series(values: &[Option<f64>]) -> Value {
 pub fn to_json(analysis: &Analysis, info: &RecordingInfo) -> Value {
     let ticks = analysis.ticks();
     let mut vitals = serde_json::Map::new();
-    for (i, v) in REGISTRY.iter().enumerate() {
+    for (i, v) in registry().iter().enumerate() {
         let view = analysis.vital(i);
-        vitals.insert(
-            v.id().to_owned(),
-            json!({
-                "observability": analysis.observability(i),
-                "signal": series(view.signal),
-                "event": series(view.event),
-                "p": series(view.p),
-            }),
-        );
+        let mut entry = serde_json::Map::new();
+        entry.insert("observability".into(), json!(analysis.observability(i)));
+        for stage in Stage::ALL {
+            entry.insert(stage.column().into(), series(view.stage(stage)));
+        }
+        vitals.insert(v.id().to_owned(), Value::Object(entry));
     }
     let inputs: serde_json::Map<String, Value> =
         ticks.inputs.iter().map(|(i, s)| (i.role().to_owned(), json!(s.to_string()))).collect();
@@ -125,7 +124,7 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         opt(s.average_health, ""),
         opt(s.lowest_health, "")
     );
-    for (i, v) in REGISTRY.iter().enumerate() {
+    for (i, v) in registry().iter().enumerate() {
         let state = match analysis.observability(i) {
             Observability::Observed if !analysis.profile().enabled(v.id()) => {
                 "observed, disabled in the profile".to_owned()

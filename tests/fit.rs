@@ -183,15 +183,13 @@ fn a_profile_fitted_on_another_robots_nominal_runs_drops_its_false_alarms_and_ke
         assert!(v.before.false_alarm_rate > v.after.false_alarm_rate || id == "goal_progress", "{id}");
     }
     let laser = vitals::by_id("laser_noise").expect("laser vital");
-    assert!(vitals::param_value(fitted, laser, "b") > vitals::param_value(&base, laser, "b"));
+    assert!(fitted.param_value(laser, "b") > base.param_value(laser, "b"));
     let jerk = vitals::by_id("jerk").expect("jerk vital");
-    assert!(
-        vitals::param_value(fitted, jerk, "sigma2").abs() > vitals::param_value(&base, jerk, "sigma2").abs()
-    );
+    assert!(fitted.param_value(jerk, "sigma2").abs() > base.param_value(jerk, "sigma2").abs());
     // This robot never stalls or slips on its clean runs: those curves keep the paper's values.
     for (id, key) in [("velocity", "b"), ("localisation", "gain_per_s")] {
         let v = vitals::by_id(id).expect("vital");
-        assert_eq!(vitals::param_value(fitted, v, key), vitals::param_value(&base, v, key), "{id}.{key}");
+        assert_eq!(fitted.param_value(v, key), base.param_value(v, key), "{id}.{key}");
     }
     drop(runs.dir);
 }
@@ -291,14 +289,14 @@ fn the_saved_profile_loads_back_and_its_header_names_the_data_the_time_and_the_c
     assert_eq!(loaded.robot.name, "light robot");
     for c in &result.changes {
         let v = vitals::by_id(&c.vital).expect("vital");
-        assert_eq!(vitals::param_value(&loaded, v, &c.key), c.new, "{}.{}", c.vital, c.key);
-        assert_eq!(vitals::param_value(&by_spec, v, &c.key), c.new, "{}.{}", c.vital, c.key);
+        assert_eq!(loaded.param_value(v, &c.key), c.new, "{}.{}", c.vital, c.key);
+        assert_eq!(by_spec.param_value(v, &c.key), c.new, "{}.{}", c.vital, c.key);
     }
     for v in REGISTRY {
         for spec in v.params() {
             assert_eq!(
-                vitals::param_value(&loaded, *v, spec.key),
-                vitals::param_value(&result.profile, *v, spec.key),
+                loaded.param_value(*v, spec.key),
+                result.profile.param_value(*v, spec.key),
                 "{}.{}",
                 v.id(),
                 spec.key
@@ -417,8 +415,8 @@ fn the_rho_search_recovers_the_health_to_t_comp_correlation_a_mistuned_profile_l
     // better health and ρ turns positive.
     let mut base = Profile::built_in("husky").expect("husky");
     let (velocity, laser) = (vitals::by_id("velocity").expect("v"), vitals::by_id("laser_noise").expect("l"));
-    vitals::set_param(&mut base, velocity, "b", -5.0);
-    vitals::set_param(&mut base, laser, "b", -5.0);
+    base.set_param(velocity, "b", -5.0);
+    base.set_param(laser, "b", -5.0);
     let runs: Vec<_> = files
         .iter()
         .map(|f| robot_vitals::analysis::analyse_file(f, &base, &mut |_| {}).expect("analyse").1)

@@ -23,7 +23,6 @@ use robot_vitals::recording::messages::{
     self, Header1, Header2, Imu, LaserScan, Odometry, PoseStamped, Quaternion, Time2, Vector3, encode_cdr,
 };
 use robot_vitals::recording::{Encoding, RecordingInfo, RosType, Warning};
-use robot_vitals::sampling::SamplingError;
 
 // ---- the largest single allocation on this thread, to show that a corrupt length sized none ----
 
@@ -320,7 +319,7 @@ fn the_real_ros1_mcap_survives_every_truncation_and_random_flips() {
 
 // ---- one case each ----
 
-fn analyse(path: &Path) -> Result<(RecordingInfo, Analysis), SamplingError> {
+fn analyse(path: &Path) -> Result<(RecordingInfo, Analysis), robot_vitals::analysis::AnalyseError> {
     analyse_file(path, &husky(), &mut |_| {})
 }
 

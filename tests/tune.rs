@@ -102,7 +102,7 @@ fn changing_a_constant_updates_the_viewer_marks_dirty_and_saves() {
     set_drag_value(&mut harness, "velocity a", "3");
 
     let s = harness.state();
-    assert_eq!(vitals::param_value(&s.tuner.profile, velocity, "a"), 3.0);
+    assert_eq!(s.tuner.profile.param_value(velocity, "a"), 3.0);
     assert!(s.tuner.is_dirty());
     // The analysis moved: P(suffering | e) of velocity under a = 3 instead of 1.5.
     let p_after = s.tuner.analysis().vital(3).p.to_vec();
@@ -124,7 +124,7 @@ fn changing_a_constant_updates_the_viewer_marks_dirty_and_saves() {
     let path = harness.state().tuner.profile_path.clone().unwrap();
     assert!(!harness.state().tuner.is_dirty());
     let reloaded = Profile::from_file(&path).unwrap();
-    assert_eq!(vitals::param_value(&reloaded, velocity, "a"), 3.0);
+    assert_eq!(reloaded.param_value(velocity, "a"), 3.0);
     assert!(path.with_extension("yaml.bak").exists());
 }
 
@@ -203,7 +203,7 @@ fn change_to_viewer_on_a_one_hour_recording_takes_under_50_ms() {
     let mut worst = 0.0f64;
     for (round, a) in [2.0, 1.0, 3.0, 1.5].into_iter().enumerate() {
         let started = Instant::now();
-        vitals::set_param(&mut tuner.profile, velocity, "a", a);
+        tuner.profile.set_param(velocity, "a", a);
         tuner.apply(&mut store).unwrap();
         let ms = started.elapsed().as_secs_f64() * 1e3;
         eprintln!("round {round}: change to store in {ms:.1} ms");
@@ -261,4 +261,30 @@ fn fit_from_this_recording_as_nominal_moves_the_constants_and_sends_the_new_anal
     // The analysis in the tuner is the fitted profile's, and it went to the viewer.
     assert_eq!(s.tuner.analysis().profile().complete(), s.tuner.profile.complete());
     assert!(s.viewer.replaced.iter().any(|(p, _)| p == "health/health"));
+}
+
+#[test]
+fn a_new_goal_tolerance_resends_every_series_cut_at_the_new_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(dir.path());
+    let end_before = s.tuner.analysis().end();
+    assert!(end_before.reached, "the session's drive should reach its goal");
+    // A wider tolerance reaches the goal earlier: the analysis ends at another tick.
+    s.tuner.profile.task.goal_tolerance = 3.0;
+    s.tuner.apply(&mut s.viewer).unwrap();
+    let a = s.tuner.analysis();
+    assert!(a.len() < end_before.ticks, "{} → {} ticks", end_before.ticks, a.len());
+    for (i, vital) in vitals::registry().iter().enumerate() {
+        let view = a.vital(i);
+        for (stage, values) in [("signal", view.signal), ("event", view.event), ("p_suffering", view.p)] {
+            let path = format!("vitals/{}/{stage}", vital.id());
+            let (_, chunk) = s
+                .viewer
+                .replaced
+                .iter()
+                .rfind(|(p, _)| *p == path)
+                .unwrap_or_else(|| panic!("{path} was not resent when the end moved"));
+            assert_eq!(chunk.num_rows(), values.iter().flatten().count(), "{path}");
+        }
+    }
 }

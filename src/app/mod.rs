@@ -9,7 +9,6 @@
 pub mod panel;
 pub mod tuner;
 
-use std::path::Path;
 use std::time::Duration;
 
 use anyhow::Context as _;
@@ -132,12 +131,8 @@ impl eframe::App for TuneApp {
     }
 }
 
-/// Opens the tuning window on `recording` with the profile `profile_spec`; returns when it closes.
-pub fn run(recording: &Path, profile_spec: &str) -> anyhow::Result<()> {
-    let bar = crate::cli::progress_bar("reading");
-    let mut tuner = Tuner::load(recording, profile_spec, &mut crate::cli::fraction_on(&bar))?;
-    bar.finish_and_clear();
-
+/// Opens the tuning window on a loaded session; returns when the window closes.
+pub fn run(mut tuner: Tuner) -> anyhow::Result<()> {
     let runtime = rerun::external::tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()

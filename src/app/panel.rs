@@ -11,8 +11,8 @@ use rerun::external::egui;
 
 use super::tuner::Tuner;
 use crate::analysis::Observability;
-use crate::profile::{Combine, ParamValue};
-use crate::vitals::{self, Context, ParamKind, REGISTRY, Vital};
+use crate::profile::{Combine, ParamValue, Profile};
+use crate::vitals::{ParamKind, Vital, registry};
 
 /// What the user asked for in one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +49,33 @@ fn delta(now: Option<f64>, then: Option<f64>) -> String {
     }
 }
 
+/// One numeric setting of [`crate::profile::SETTINGS`] as a labelled drag value, within the
+/// limits validation enforces; a change pushes [`Action::Changed`].
+fn setting_widget(ui: &mut egui::Ui, profile: &mut Profile, key: &str, actions: &mut Vec<Action>) {
+    let Some(spec) = crate::profile::setting(key) else { return };
+    let name = key.rsplit('.').next().unwrap_or(key);
+    let section = key.split('.').next().unwrap_or(key);
+    let mut value = (spec.get)(profile);
+    ui.horizontal(|ui| {
+        let text = if spec.unit.is_empty() {
+            format!("{section} {name}")
+        } else {
+            format!("{section} {name} {}", spec.unit)
+        };
+        let label = ui.label(text).on_hover_text(spec.help);
+        let mut drag = egui::DragValue::new(&mut value).speed(spec.step).range(spec.panel_min()..=spec.max);
+        drag = if spec.kind == ParamKind::Integer { drag.fixed_decimals(0) } else { drag.max_decimals(4) };
+        let r = ui.add(drag).labelled_by(label.id);
+        if let Some(paper) = spec.paper {
+            r.on_hover_text(format!("paper: {paper}"));
+        }
+    });
+    if value != (spec.get)(profile) {
+        (spec.set)(profile, value);
+        actions.push(Action::Changed);
+    }
+}
+
 /// Draws the panel and returns the actions of this frame.
 pub fn show(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState) -> Vec<Action> {
     let mut actions = Vec::new();
@@ -58,7 +85,7 @@ pub fn show(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState) -> Vec
         profile_section(ui, tuner, state, &mut actions);
         ui.separator();
         health_section(ui, tuner, &mut actions);
-        for (i, vital) in REGISTRY.iter().enumerate() {
+        for (i, vital) in registry().iter().enumerate() {
             ui.separator();
             vital_section(ui, tuner, i, *vital, &mut actions);
         }
@@ -81,7 +108,7 @@ fn recording_section(ui: &mut egui::Ui, tuner: &Tuner) {
         Some(t) => format!("T_comp {t:.1} s (goal reached)"),
         None => "T_comp — (goal not reached)".into(),
     });
-    let observed: Vec<&str> = REGISTRY
+    let observed: Vec<&str> = registry()
         .iter()
         .enumerate()
         .filter(|(i, _)| *a.observability(*i) == Observability::Observed)
@@ -129,33 +156,8 @@ fn profile_section(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState,
     if ui.checkbox(&mut tuner.keep_previous, "keep the previous run as faint reference").changed() {
         // Nothing to recompute; it applies from the next change.
     }
-    ui.horizontal(|ui| {
-        let label = ui.label("sampling rate_hz");
-        let r =
-            ui.add(egui::DragValue::new(&mut tuner.profile.sampling.rate_hz).speed(0.1).range(0.1..=50.0));
-        if r.labelled_by(label.id).changed() {
-            actions.push(Action::Changed);
-        }
-    });
-    ui.horizontal(|ui| {
-        let label = ui.label("goal_tolerance m");
-        let r = ui
-            .add(egui::DragValue::new(&mut tuner.profile.task.goal_tolerance).speed(0.01).range(0.0..=10.0));
-        if r.labelled_by(label.id).changed() {
-            actions.push(Action::Changed);
-        }
-    });
-    for (name, value, hint) in [
-        ("nominal_speed m/s", &mut tuner.profile.robot.nominal_speed, "goal progress ideal"),
-        ("max_speed m/s", &mut tuner.profile.robot.max_speed, "velocity runaway"),
-    ] {
-        ui.horizontal(|ui| {
-            let label = ui.label(name).on_hover_text(hint);
-            let r = ui.add(egui::DragValue::new(value).speed(0.01).range(0.01..=20.0));
-            if r.labelled_by(label.id).changed() {
-                actions.push(Action::Changed);
-            }
-        });
+    for key in ["sampling.rate_hz", "task.goal_tolerance", "robot.nominal_speed", "robot.max_speed"] {
+        setting_widget(ui, &mut tuner.profile, key, actions);
     }
     if !tuner.status.is_empty() {
         ui.label(&tuner.status);
@@ -164,32 +166,20 @@ fn profile_section(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState,
 
 fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action>) {
     ui.heading("Health");
+    let before = tuner.profile.health.clone();
     let h = &mut tuner.profile.health;
-    let before = h.clone();
     egui::ComboBox::from_label("combine").selected_text(format!("{:?}", h.combine)).show_ui(ui, |ui| {
-        ui.selectable_value(&mut h.combine, Combine::Mean, "Mean (paper)");
-        ui.selectable_value(&mut h.combine, Combine::Max, "Max");
-        ui.selectable_value(&mut h.combine, Combine::NoisyOr, "NoisyOr");
-    });
-    ui.horizontal(|ui| {
-        let label = ui.label("window ticks");
-        ui.add(egui::DragValue::new(&mut h.window).range(1..=10_000))
-            .labelled_by(label.id)
-            .on_hover_text("paper: 10");
-        let label = ui.label("log base");
-        ui.add(egui::DragValue::new(&mut h.log_base).speed(0.1).range(1.01..=100.0))
-            .labelled_by(label.id)
-            .on_hover_text("paper: 10");
-    });
-    ui.horizontal(|ui| {
-        let label = ui.label("alarm below");
-        ui.add(egui::DragValue::new(&mut h.alarm_below).speed(0.01).range(-100.0..=0.0))
-            .labelled_by(label.id)
-            .on_hover_text("paper: −1.4 (§V)");
-        if ui.small_button("paper values").clicked() {
-            *h = Default::default();
+        for mode in Combine::ALL {
+            let paper = if mode == Combine::Mean { " (paper)" } else { "" };
+            ui.selectable_value(&mut h.combine, mode, format!("{mode:?}{paper}"));
         }
     });
+    for key in ["health.window", "health.log_base", "health.alarm_below"] {
+        setting_widget(ui, &mut tuner.profile, key, &mut Vec::new());
+    }
+    if ui.small_button("paper values").clicked() {
+        tuner.profile.health = Default::default();
+    }
     if tuner.profile.health != before {
         actions.push(Action::Changed);
     }
@@ -307,8 +297,10 @@ fn curve(ui: &mut egui::Ui, tuner: &Tuner, i: usize, vital: &dyn Vital) {
     if !lo.is_finite() {
         (lo, hi) = (0.0, 1.0);
     }
-    let b = vitals::param_value(&tuner.profile, vital, "b");
-    if b.is_finite() {
+    // Keep the 0.5 point in view, on the side of the events where P grows.
+    let ctx = tuner.profile.context(vital, tuner.analysis().ticks().dt_s);
+    if let Some(x) = vital.curve().half_point(&ctx) {
+        let b = vital.curve().event_at(&ctx, x);
         lo = lo.min(b);
         hi = hi.max(b);
     }
@@ -343,7 +335,6 @@ fn curve(ui: &mut egui::Ui, tuner: &Tuner, i: usize, vital: &dyn Vital) {
             egui::Color32::from_rgba_unmultiplied(120, 160, 220, 90),
         );
     }
-    let ctx = Context::new(vital, &tuner.profile, tuner.analysis().ticks().dt_s);
     let points: Vec<egui::Pos2> = (0..=100)
         .map(|k| {
             let e = lo + (hi - lo) * k as f64 / 100.0;

@@ -15,7 +15,7 @@ use std::sync::mpsc;
 
 use rerun::log::Chunk;
 
-use crate::analysis::{Analysis, Summary, analyse_file, needs_resample};
+use crate::analysis::{Analysis, SeriesKey, Summary, analyse_file, needs_resample};
 use crate::profile::Profile;
 use crate::recording::RecordingInfo;
 use crate::viz::{self, VizError};
@@ -31,14 +31,25 @@ pub trait ViewerSink {
 }
 
 /// Series as (entity path, chunk) pairs, the form a viewer's store takes.
-fn chunks_of(series: Vec<viz::Series>) -> Result<Vec<(String, Chunk)>, VizError> {
-    series.into_iter().map(|s| Ok((s.path.clone(), s.to_chunk()?))).collect()
+fn chunks_of(series: &[viz::Series]) -> Result<Vec<(String, Chunk)>, VizError> {
+    series.iter().map(|s| Ok((s.path.clone(), s.to_chunk()?))).collect()
 }
 
 /// A background re-read after the sampling rate or the topics changed.
 struct Resample {
     progress: Arc<AtomicU64>,
-    result: mpsc::Receiver<Result<(RecordingInfo, Analysis), String>>,
+    result: mpsc::Receiver<Result<(RecordingInfo, Analysis), ResampleError>>,
+}
+
+/// Why a background re-read gave no analysis.
+#[derive(Debug, thiserror::Error)]
+enum ResampleError {
+    /// The recording could not be read at the new settings.
+    #[error("{0}")]
+    Failed(crate::analysis::AnalyseError),
+    /// The reading thread ended without an answer (it panicked).
+    #[error("the re-read stopped")]
+    Stopped,
 }
 
 /// One tuning session: a recording and the profile being fitted to it.
@@ -62,7 +73,7 @@ pub struct Tuner {
     /// The last message for the user (saved, failed, …).
     pub status: String,
     analysis: Analysis,
-    sent: HashMap<String, Vec<Option<f64>>>,
+    sent: HashMap<SeriesKey, Vec<Option<f64>>>,
     resample: Option<Resample>,
 }
 
@@ -132,42 +143,26 @@ impl Tuner {
             .into_iter()
             .map(|c| (c.entity_path().to_string(), c))
             .collect();
-        let series = chunks_of(viz::series(&self.analysis, None)?)?;
+        let series = viz::series(&self.analysis, None)?;
         self.remember(&series);
-        chunks.extend(series);
+        chunks.extend(chunks_of(&series)?);
         Ok(chunks)
     }
 
-    fn remember(&mut self, series: &[(String, Chunk)]) {
-        for (path, _) in series {
-            if let Some(values) = self.values_of(path) {
-                self.sent.insert(path.clone(), values);
-            }
+    /// Keeps the values of the analysis's series just sent, for "keep the previous run".
+    fn remember(&mut self, series: &[viz::Series]) {
+        for key in series.iter().filter_map(|s| s.key) {
+            self.sent.insert(key, key.values(&self.analysis).to_vec());
         }
-    }
-
-    /// The values behind a scalar series path, as the analysis has them now.
-    fn values_of(&self, path: &str) -> Option<Vec<Option<f64>>> {
-        let a = &self.analysis;
-        if path == "health/health" {
-            return Some(a.health().to_vec());
-        }
-        let rest = path.strip_prefix("vitals/")?;
-        let (id, stage) = rest.split_once('/')?;
-        let i = crate::vitals::REGISTRY.iter().position(|v| v.id() == id)?;
-        let view = a.vital(i);
-        Some(match stage {
-            "signal" => view.signal.to_vec(),
-            "event" => view.event.to_vec(),
-            "p_suffering" => view.p.to_vec(),
-            _ => return None,
-        })
     }
 
     /// Acts on the edited profile: recomputes what changed and sends it to `viewer`, or starts a
     /// background re-read when the tick grid or the topics changed.
     pub fn apply(&mut self, viewer: &mut dyn ViewerSink) -> Result<Applied, VizError> {
-        if self.profile.validate().is_err() {
+        // The panel's limits are validation's, but a combination (log base 1) can still be
+        // refused: the analysis keeps the last valid profile and the panel says why.
+        if let Err(e) = self.profile.validate() {
+            self.status = format!("not applied: {e}");
             return Ok(Applied::Nothing);
         }
         if needs_resample(self.analysis.profile(), &self.profile) {
@@ -178,18 +173,18 @@ impl Tuner {
         if !changes.any() {
             return Ok(Applied::Nothing);
         }
-        let series = chunks_of(viz::series(&self.analysis, Some(&changes))?)?;
+        let series = viz::series(&self.analysis, Some(&changes))?;
         let mut out = Vec::new();
-        for (path, _) in &series {
+        for s in &series {
             if self.keep_previous
-                && let Some(old) = self.sent.get(path)
+                && let Some(old) = s.key.and_then(|k| self.sent.get(&k))
             {
-                let previous = viz::previous_path(path);
+                let previous = viz::previous_path(&s.path);
                 out.push((previous.clone(), viz::scalar_series(&self.analysis, &previous, old)?.to_chunk()?));
             }
         }
         self.remember(&series);
-        out.extend(series);
+        out.extend(chunks_of(&series)?);
         viewer.replace(out);
         Ok(Applied::Updated)
     }
@@ -200,7 +195,7 @@ impl Tuner {
         let (path, profile, p) = (self.recording_path.clone(), self.profile.clone(), Arc::clone(&progress));
         std::thread::spawn(move || {
             let result = analyse_file(&path, &profile, &mut |f| p.store(f.to_bits(), Ordering::Relaxed))
-                .map_err(|e| e.to_string());
+                .map_err(ResampleError::Failed);
             let _ = tx.send(result);
         });
         self.resample = Some(Resample { progress, result: rx });
@@ -214,7 +209,7 @@ impl Tuner {
         let result = match resample.result.try_recv() {
             Ok(r) => r,
             Err(mpsc::TryRecvError::Empty) => return Ok(false),
-            Err(mpsc::TryRecvError::Disconnected) => Err("the re-read stopped".into()),
+            Err(mpsc::TryRecvError::Disconnected) => Err(ResampleError::Stopped),
         };
         self.resample = None;
         match result {

@@ -1,6 +1,6 @@
 //! Goal progress ḋ_g (§IV-A): is the robot closing on its goal at the speed it should?
 
-use super::{Context, Global, ParamKind, ParamSpec, Stage, Vital, finite, logistic};
+use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 
 /// The matched-filter template over the last ten signals, newest first (§IV-A): the response of
@@ -66,6 +66,9 @@ impl Vital for GoalProgress {
     fn params(&self) -> &'static [ParamSpec] {
         PARAMS
     }
+    fn curve(&self) -> Curve {
+        Curve::Logistic { a: "a", b: "b" }
+    }
     fn globals(&self) -> &'static [(Stage, Global)] {
         &[(Stage::Event, Global::NominalSpeed)]
     }
@@ -100,9 +103,5 @@ impl Vital for GoalProgress {
                 if normalise { finite((response / ideal).clamp(-1.0, 1.0)) } else { finite(response) }
             })
             .collect()
-    }
-
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
-        logistic(event, ctx.param("a"), ctx.param("b"))
     }
 }

@@ -1,6 +1,6 @@
 //! Jerk along z, ȧ_z (§IV-B): is the robot being shaken (rough terrain, bumps, near-topples)?
 
-use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite};
+use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 
 /// Jerk: the rate of change of the IMU's mean z acceleration between ticks.
@@ -39,13 +39,6 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
-/// The jerk vital's P(suffering | e) = clamp(1 − exp(−e²/(2σ₂²)) / (√(2π)·σ₁), 0, 1) (§IV-B).
-pub fn jerk_p(e: f64, sigma1: f64, sigma2: f64) -> f64 {
-    let gaussian = (-e * e / (2.0 * sigma2 * sigma2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * sigma1);
-    let p = 1.0 - gaussian;
-    if p.is_nan() { 1.0 } else { p.clamp(0.0, 1.0) }
-}
-
 impl Vital for Jerk {
     fn id(&self) -> &'static str {
         "jerk"
@@ -58,6 +51,12 @@ impl Vital for Jerk {
     }
     fn params(&self) -> &'static [ParamSpec] {
         PARAMS
+    }
+    fn curve(&self) -> Curve {
+        Curve::Gaussian { sigma1: "sigma1", sigma2: "sigma2" }
+    }
+    fn fit_min_gap(&self) -> f64 {
+        0.2
     }
 
     fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
@@ -93,22 +92,18 @@ impl Vital for Jerk {
     fn event(&self, _ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
         signal.to_vec()
     }
-
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
-        jerk_p(event, ctx.param("sigma1"), ctx.param("sigma2"))
-    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::vitals::gaussian;
 
     #[test]
     fn at_the_papers_constants_p_of_half_is_about_0_15_not_close_to_one() {
-        let p = jerk_p(0.5, 0.4, -0.9);
+        let p = gaussian(0.5, 0.4, -0.9);
         assert!((p - 0.1447).abs() < 1e-3, "{p}");
         // At rest the curve nearly touches zero: 1 − 1/(√(2π)·0.4) ≈ 0.0026.
-        assert!((jerk_p(0.0, 0.4, -0.9) - 0.002_644).abs() < 1e-5);
-        assert!(jerk_p(3.0, 0.4, -0.9) > 0.99);
+        assert!((gaussian(0.0, 0.4, -0.9) - 0.002_644).abs() < 1e-5);
+        assert!(gaussian(3.0, 0.4, -0.9) > 0.99);
     }
 }

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite, logistic};
+use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 use crate::recording::Scan;
 
@@ -164,6 +164,9 @@ impl Vital for LaserNoise {
     fn params(&self) -> &'static [ParamSpec] {
         PARAMS
     }
+    fn curve(&self) -> Curve {
+        Curve::Logistic { a: "a", b: "b" }
+    }
 
     fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
         let size = ctx.param("image_size_px").clamp(3.0, 10_000.0) as usize;
@@ -175,10 +178,6 @@ impl Vital for LaserNoise {
 
     fn event(&self, _ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
         signal.to_vec()
-    }
-
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
-        logistic(event, ctx.param("a"), ctx.param("b"))
     }
 }
 

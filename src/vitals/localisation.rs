@@ -1,7 +1,7 @@
 //! Localisation drift δ̇_loc (§IV-C): are the raw and the fused odometry drifting apart, as when
 //! the wheels slip?
 
-use super::{Context, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
+use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
 use crate::inputs::{Input, Ticks};
 
 /// Localisation: the rate of change of the distance between raw and fused positions.
@@ -43,6 +43,12 @@ impl Vital for Localisation {
     fn params(&self) -> &'static [ParamSpec] {
         PARAMS
     }
+    fn curve(&self) -> Curve {
+        Curve::Ramp { gain: "gain_per_s" }
+    }
+    fn fit_min_gap(&self) -> f64 {
+        2.5
+    }
 
     fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
         let delta: Vec<Option<f64>> = (0..ticks.len())
@@ -57,9 +63,5 @@ impl Vital for Localisation {
     fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
         let threshold = ctx.param("drift_rate_threshold_m_per_s");
         run_length_s(signal, ctx.dt_s, |s| s.abs() > threshold)
-    }
-
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
-        (ctx.param("gain_per_s") * event).clamp(0.0, 1.0)
     }
 }

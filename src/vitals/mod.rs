@@ -6,32 +6,71 @@
 //! length of a run), and **P(suffering | event)**, a fixed function of the event with a few
 //! constants. The health combines the P of every observed vital.
 //!
-//! Adding a sixth vital is one new file implementing [`Vital`] and one line in [`REGISTRY`]:
-//! its parameters, their defaults and units come from its own [`ParamSpec`] table, and the
-//! profile, the analysis cache, the CSV columns, the Rerun entities and the tuning panel all
-//! follow from that.
+//! Adding a sixth vital is one new file implementing [`Vital`] and one line in [`REGISTRY`]
+//! (or, for a program that embeds this crate, one call of [`install`]): its parameters, their
+//! defaults and units come from its own [`ParamSpec`] table, the shape of its P curve from its
+//! [`Curve`], and the profile, the analysis cache, the CSV columns, the Rerun entities and
+//! colours, the tuning panel and `fit` all follow from that. `docs/vitals.md` ("Adding a
+//! vital") walks through it, and `tests/sixth_vital.rs` holds a test-only vital added that way.
 
+mod curve;
 mod goal_progress;
 mod jerk;
 mod laser_noise;
 mod localisation;
 mod velocity;
 
+pub use curve::{Curve, gaussian, logistic};
 pub use goal_progress::GoalProgress;
 pub use jerk::Jerk;
 pub use laser_noise::{LaserNoise, noise_sigma, noise_sigma_dense};
 pub use localisation::Localisation;
 pub use velocity::Velocity;
 
-use crate::inputs::{Input, Ticks};
-use crate::profile::{ParamValue, Profile, RobotSettings};
+use std::sync::OnceLock;
 
-/// Every vital, in the paper's order; the order of the CSV columns and of the viewer's rows.
+use crate::inputs::{Input, Ticks};
+use crate::settings::{RobotSettings, VitalSettings};
+
+/// The paper's five vitals, in its order (§III-A to §III-E).
 pub static REGISTRY: &[&dyn Vital] = &[&GoalProgress, &Jerk, &Localisation, &Velocity, &LaserNoise];
+
+static INSTALLED: OnceLock<Vec<&'static dyn Vital>> = OnceLock::new();
+
+/// Every vital this process computes: the paper's five ([`REGISTRY`]), then those a program
+/// added with [`install`]. Its order is the order of the CSV columns, the viewer's rows and the
+/// panel's sections; the analysis, the report, the viewer, the panel and `fit` all iterate it.
+pub fn registry() -> &'static [&'static dyn Vital] {
+    INSTALLED.get_or_init(|| REGISTRY.to_vec())
+}
+
+/// Why [`install`] refused.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum InstallError {
+    /// The registry was read before: analyses made since would disagree with later ones.
+    #[error("vitals can only be installed before the registry is first read")]
+    AlreadyInUse,
+    /// Two vitals with one id: the profile key and the CSV columns would collide.
+    #[error("a vital with id `{0}` is already registered")]
+    DuplicateId(String),
+}
+
+/// Adds `extra` vitals after the paper's five, for the rest of the process: a program that
+/// embeds this crate registers its own vital here, once, before anything reads the registry.
+pub fn install(extra: &[&'static dyn Vital]) -> Result<(), InstallError> {
+    let mut all = REGISTRY.to_vec();
+    for v in extra {
+        if all.iter().any(|known| known.id() == v.id()) {
+            return Err(InstallError::DuplicateId(v.id().to_owned()));
+        }
+        all.push(*v);
+    }
+    INSTALLED.set(all).map_err(|_| InstallError::AlreadyInUse)
+}
 
 /// The vital with this id.
 pub fn by_id(id: &str) -> Option<&'static dyn Vital> {
-    REGISTRY.iter().copied().find(|v| v.id() == id)
+    registry().iter().copied().find(|v| v.id() == id)
 }
 
 /// The three stages of a vital; a parameter belongs to the stage that reads it.
@@ -43,6 +82,29 @@ pub enum Stage {
     Event,
     /// P(suffering | event).
     Probability,
+}
+
+impl Stage {
+    /// The three, in the order they are computed.
+    pub const ALL: [Stage; 3] = [Self::Signal, Self::Event, Self::Probability];
+
+    /// Its name in Rerun entity paths (`signal`, `event`, `p_suffering`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Signal => "signal",
+            Self::Event => "event",
+            Self::Probability => "p_suffering",
+        }
+    }
+
+    /// Its name in the CSV columns (`<id>.signal`, `<id>.event`, `<id>.p`) and the JSON export.
+    pub fn column(self) -> &'static str {
+        match self {
+            Self::Signal => "signal",
+            Self::Event => "event",
+            Self::Probability => "p",
+        }
+    }
 }
 
 /// What kind of value a parameter takes.
@@ -99,7 +161,9 @@ impl Global {
 /// What a vital stage reads: the tick period, the robot and the vital's own parameters.
 ///
 /// The parameter values are looked up once, when the context is made, so that a stage reading
-/// them once per tick pays a short scan of its own table, not a map lookup.
+/// them once per tick pays a short scan of its own table, not a map lookup. It is made from the
+/// vital's own settings and the robot's, not from a whole profile, so that the vitals do not
+/// depend on how a profile is read ([`crate::profile::Profile::context`] makes one).
 pub struct Context<'a> {
     /// Tick period Δ, seconds.
     pub dt_s: f64,
@@ -110,15 +174,20 @@ pub struct Context<'a> {
 }
 
 impl<'a> Context<'a> {
-    /// The context for `vital` under `profile`, ticks `dt_s` apart.
-    pub fn new(vital: &dyn Vital, profile: &'a Profile, dt_s: f64) -> Self {
+    /// The context for `vital` with its `settings` (none: every parameter at the paper's value)
+    /// on `robot`, ticks `dt_s` apart.
+    pub fn new(
+        vital: &dyn Vital,
+        settings: Option<&VitalSettings>,
+        robot: &'a RobotSettings,
+        dt_s: f64,
+    ) -> Self {
         let specs = vital.params();
-        let settings = profile.vitals.get(vital.id());
         let values = specs
             .iter()
             .map(|s| settings.and_then(|v| v.params.get(s.key)).map_or(s.paper, |v| v.as_f64()))
             .collect();
-        Self { dt_s, robot: &profile.robot, specs, values }
+        Self { dt_s, robot, specs, values }
     }
 
     /// The value of parameter `key`: the profile's, else the paper's (NaN for a key the vital
@@ -131,21 +200,6 @@ impl<'a> Context<'a> {
     pub fn flag(&self, key: &str) -> bool {
         self.param(key) != 0.0
     }
-}
-
-/// The value of `key` of `vital` in `profile`, or the paper's when the profile does not set it.
-pub fn param_value(profile: &Profile, vital: &dyn Vital, key: &str) -> f64 {
-    Context::new(vital, profile, 1.0).param(key)
-}
-
-/// Sets `key` of `vital` in `profile`.
-pub fn set_param(profile: &mut Profile, vital: &dyn Vital, key: &str, value: f64) {
-    let kind = vital.params().iter().find(|s| s.key == key).map(|s| s.kind);
-    let value = match kind {
-        Some(ParamKind::Flag) => ParamValue::Flag(value != 0.0),
-        _ => ParamValue::Number(value),
-    };
-    profile.vitals.entry(vital.id().to_owned()).or_default().params.insert(key.to_owned(), value);
 }
 
 /// A robot vital: signal → event → P(suffering | event).
@@ -185,14 +239,20 @@ pub trait Vital: Sync {
     /// Stage 2: the event, one value per tick, from the signal.
     fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>>;
 
-    /// Stage 3: P(suffering | event).
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64;
-}
+    /// The shape of its P(suffering | event) and the keys of the curve's constants (each a
+    /// [`Stage::Probability`] parameter of [`params`](Vital::params)).
+    fn curve(&self) -> Curve;
 
-/// The paper's logistic P(suffering | e) = 1 / (1 + exp(−a·e + a·b)) (§III-B): `b` is the event
-/// value where P = 0.5, `a` the steepness (negative: P falls as the event grows).
-pub fn logistic(e: f64, a: f64, b: f64) -> f64 {
-    1.0 / (1.0 + (-a * e + a * b).exp())
+    /// The least distance, in event units, that `fit` keeps between the largest nominal event
+    /// and the curve's 0.5 point: how close to normal operation an alarm may sit.
+    fn fit_min_gap(&self) -> f64 {
+        0.1
+    }
+
+    /// Stage 3: P(suffering | event), by its [`curve`](Vital::curve).
+    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
+        self.curve().p(ctx, event)
+    }
 }
 
 /// The event shared by the run-length vitals: seconds for which `condition` has held without a

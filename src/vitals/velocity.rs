@@ -1,6 +1,6 @@
 //! Velocity ẋ (§IV-D): is the robot stalled, or running away faster than it can drive?
 
-use super::{Context, Global, ParamKind, ParamSpec, Stage, Vital, finite, logistic, run_length_s};
+use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
 use crate::inputs::{Input, Ticks};
 
 /// Velocity: the planar speed of the fused position between ticks.
@@ -52,6 +52,12 @@ impl Vital for Velocity {
     fn params(&self) -> &'static [ParamSpec] {
         PARAMS
     }
+    fn curve(&self) -> Curve {
+        Curve::Logistic { a: "a", b: "b" }
+    }
+    fn fit_min_gap(&self) -> f64 {
+        2.5
+    }
     fn globals(&self) -> &'static [(Stage, Global)] {
         &[(Stage::Event, Global::MaxSpeed)]
     }
@@ -70,9 +76,5 @@ impl Vital for Velocity {
         let stall = ctx.param("stall_speed_m_per_s");
         let max = ctx.robot.max_speed;
         run_length_s(signal, ctx.dt_s, |v| v <= stall || v >= max)
-    }
-
-    fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
-        logistic(event, ctx.param("a"), ctx.param("b"))
     }
 }

@@ -7,8 +7,8 @@ use rerun::blueprint::{
     TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
-use super::{STAGES, previous_path, vital_path};
-use crate::vitals::REGISTRY;
+use super::{previous_path, vital_path};
+use crate::vitals::{Stage, registry};
 
 /// The blueprint for an analysis.
 pub fn default_blueprint() -> Blueprint {
@@ -20,12 +20,12 @@ pub fn default_blueprint() -> Blueprint {
         "+ health/p_suffering",
     ]);
     let mut rows: Vec<ContainerLike> = vec![health.into()];
-    for vital in REGISTRY {
-        let views: Vec<ContainerLike> = STAGES
+    for vital in registry() {
+        let views: Vec<ContainerLike> = Stage::ALL
             .iter()
             .map(|stage| {
-                let path = vital_path(vital.id(), stage);
-                TimeSeriesView::new(format!("{} {stage}", vital.id()))
+                let path = vital_path(vital.id(), *stage);
+                TimeSeriesView::new(format!("{} {}", vital.id(), stage.name()))
                     .with_origin("/")
                     .with_contents([format!("+ {path}"), format!("+ {}", previous_path(&path))])
                     .into()
@@ -33,7 +33,9 @@ pub fn default_blueprint() -> Blueprint {
             .collect();
         rows.push(Horizontal::new(views).with_name(vital.name()).into());
     }
-    let plots = Vertical::new(rows).with_row_shares([1.6, 1.0, 1.0, 1.0, 1.0, 1.0]);
+    // The health gets a little more height than each vital's row.
+    let shares = std::iter::once(1.6).chain(std::iter::repeat_n(1.0, registry().len()));
+    let plots = Vertical::new(rows).with_row_shares(shares);
     let world = Spatial2DView::new("world").with_origin("/world");
     let side = Tabs::new([
         ContainerLike::from(world),

@@ -23,9 +23,9 @@ use rerun::external::nohash_hasher::IntMap;
 use rerun::log::{Chunk, ChunkId, TimeColumn};
 use rerun::{EntityPath, RecordingStream};
 
-use crate::analysis::{Analysis, Changes};
+use crate::analysis::{Analysis, Changes, SeriesKey};
 use crate::recording::RecordingInfo;
-use crate::vitals::REGISTRY;
+use crate::vitals::{Stage, registry};
 
 /// The timeline every series is on, as Rerun's MCAP importer names it.
 pub const TIMELINE: &str = "message_log_time";
@@ -50,12 +50,21 @@ pub enum VizError {
     Stream(String),
 }
 
-/// Stage names, as in entity paths (the CSV columns call the last one `p`).
-pub const STAGES: [&str; 3] = ["signal", "event", "p_suffering"];
+/// The entity path of a vital's stage.
+pub fn vital_path(id: &str, stage: Stage) -> String {
+    format!("vitals/{id}/{}", stage.name())
+}
 
-/// The entity path of a vital's stage (`stage` one of [`STAGES`]).
-pub fn vital_path(id: &str, stage: &str) -> String {
-    format!("vitals/{id}/{stage}")
+/// The entity path of a scalar series of the analysis.
+pub fn series_path(key: SeriesKey) -> String {
+    match key {
+        SeriesKey::Vital { index, stage } => {
+            let id = registry().get(index).map_or("unknown", |v| v.id());
+            vital_path(id, stage)
+        }
+        SeriesKey::PSuffering => "health/p_suffering".into(),
+        SeriesKey::Health => "health/health".into(),
+    }
 }
 
 /// The entity path under which the tuning window keeps the previous run of a series.
@@ -63,14 +72,47 @@ pub fn previous_path(path: &str) -> String {
     format!("{path}_previous")
 }
 
-/// Colour of each vital's series, in registry order (distinct on dark and light themes).
-pub const VITAL_COLOURS: [[u8; 3]; 5] =
-    [[86, 180, 233], [230, 159, 0], [0, 158, 115], [204, 121, 167], [240, 228, 66]];
+/// The Okabe–Ito colours (told apart with every common colour-vision deficiency), bar black:
+/// the first seven vitals take them in registry order.
+const PALETTE: [[u8; 3]; 7] = [
+    [86, 180, 233],
+    [230, 159, 0],
+    [0, 158, 115],
+    [204, 121, 167],
+    [240, 228, 66],
+    [0, 114, 178],
+    [213, 94, 0],
+];
+
+/// The colour of vital `index` (registry order): the palette, then hues a golden angle apart,
+/// so that every registered vital has one without a table to extend.
+pub fn vital_colour(index: usize) -> [u8; 3] {
+    if let Some(c) = PALETTE.get(index) {
+        return *c;
+    }
+    // HSV with s = 0.65, v = 0.9, the hue stepped by the golden angle.
+    let h = (index as f64 * 137.507_764) % 360.0 / 60.0;
+    let (v, s) = (0.9, 0.65);
+    let c = v * s;
+    let x = c * (1.0 - (h % 2.0 - 1.0).abs());
+    let (r, g, b) = match h as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let byte = |u: f64| ((u + v - c) * 255.0).round().clamp(0.0, 255.0) as u8;
+    [byte(r), byte(g), byte(b)]
+}
 
 /// One time series on the [`TIMELINE`]: an entity, its times and its component columns.
 pub struct Series {
     /// The entity path.
     pub path: String,
+    /// Which scalar series of the analysis it is, where it is one.
+    pub key: Option<SeriesKey>,
     times_ns: Vec<i64>,
     columns: Vec<rerun::SerializedComponentColumn>,
 }
@@ -81,7 +123,7 @@ impl Series {
         times_ns: Vec<i64>,
         columns: impl IntoIterator<Item = rerun::SerializedComponentColumn>,
     ) -> Self {
-        Self { path: path.to_owned(), times_ns, columns: columns.into_iter().collect() }
+        Self { path: path.to_owned(), key: None, times_ns, columns: columns.into_iter().collect() }
     }
 
     fn time_column(&self) -> TimeColumn {
@@ -124,28 +166,34 @@ pub fn scalar_series(analysis: &Analysis, path: &str, values: &[Option<f64>]) ->
     Ok(Series::new(path, times, columns))
 }
 
-/// The time series that `changes` says were recomputed (all of them when `None`).
+/// The analysis's series `key`, at its entity path.
+fn keyed_series(analysis: &Analysis, key: SeriesKey) -> Result<Series, VizError> {
+    let mut series = scalar_series(analysis, &series_path(key), key.values(analysis))?;
+    series.key = Some(key);
+    Ok(series)
+}
+
+/// The time series that `changes` says were recomputed (all of them when `None`). When the end
+/// of the analysis moved, every series is cut at another tick, so all of them go again.
 pub fn series(analysis: &Analysis, changes: Option<&Changes>) -> Result<Vec<Series>, VizError> {
     let mut out = Vec::new();
-    for (i, vital) in REGISTRY.iter().enumerate() {
+    let all = changes.is_none_or(|c| c.end);
+    for index in 0..registry().len() {
         let first = match changes {
-            None => Some(0),
-            Some(c) => c.vitals.get(i).copied().flatten().map(|s| s as usize),
+            Some(c) if !all => c.vitals.get(index).copied().flatten(),
+            _ => Some(Stage::Signal),
         };
         let Some(first) = first else { continue };
-        let view = analysis.vital(i);
-        for (s, values) in [view.signal, view.event, view.p].into_iter().enumerate().skip(first) {
-            let path = vital_path(vital.id(), STAGES[s]);
-            out.push(scalar_series(analysis, &path, values)?);
+        for stage in Stage::ALL.into_iter().filter(|s| *s as usize >= first as usize) {
+            out.push(keyed_series(analysis, SeriesKey::Vital { index, stage })?);
         }
     }
-    let all = changes.is_none();
-    if all || changes.is_some_and(|c| c.health || c.end) {
-        out.push(scalar_series(analysis, "health/p_suffering", analysis.p_suffering())?);
-        out.push(scalar_series(analysis, "health/health", analysis.health())?);
+    if all || changes.is_some_and(|c| c.health) {
+        out.push(keyed_series(analysis, SeriesKey::PSuffering)?);
+        out.push(keyed_series(analysis, SeriesKey::Health)?);
         out.push(robot_series(analysis)?);
     }
-    if all || changes.is_some_and(|c| c.events || c.end || c.health) {
+    if all || changes.is_some_and(|c| c.events || c.health) {
         out.extend(event_series(analysis)?);
     }
     Ok(out)
@@ -233,10 +281,10 @@ fn robot_series(analysis: &Analysis) -> Result<Series, VizError> {
 /// and the profile document.
 pub fn static_chunks(analysis: &Analysis, info: &RecordingInfo) -> Result<Vec<Chunk>, VizError> {
     let mut out = Vec::new();
-    for (i, vital) in REGISTRY.iter().enumerate() {
-        let [r, g, b] = VITAL_COLOURS[i % VITAL_COLOURS.len()];
-        for stage in STAGES {
-            let name = format!("{} {stage}", vital.id());
+    for (i, vital) in registry().iter().enumerate() {
+        let [r, g, b] = vital_colour(i);
+        for stage in Stage::ALL {
+            let name = format!("{} {}", vital.id(), stage.name());
             let style = rerun::SeriesLines::new()
                 .with_names([name.as_str()])
                 .with_colors([rerun::Color::from_rgb(r, g, b)]);

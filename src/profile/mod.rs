@@ -7,19 +7,36 @@
 //! Two profiles are built in: `husky` (the paper's Clearpath Husky) and `turtlebot` (a
 //! TurtleBot3 Burger on nav2).
 
+mod table;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
+pub use crate::health::Combine;
 use crate::inputs::Input;
-use crate::vitals::{self, ParamKind};
+pub use crate::settings::{
+    FixedGoal, HealthSettings, ParamValue, RobotSettings, Sampling, Task, Topics, VitalSettings,
+};
+use crate::vitals::{self, Context, ParamKind, Vital};
+pub use table::{SETTINGS, SettingSpec, setting};
+
+/// The settings of [`SETTINGS`] under `prefix` (e.g. `health.`), one commented line each.
+fn write_settings(out: &mut String, profile: &Profile, prefix: &str) {
+    for spec in SETTINGS.iter().filter(|s| s.key.starts_with(prefix)) {
+        let name = &spec.key[prefix.len()..];
+        let unit = if spec.unit.is_empty() { String::new() } else { format!("{}; ", spec.unit) };
+        let paper = spec.paper.map(|p| format!("paper: {p}; ")).unwrap_or_default();
+        let _ = writeln!(out, "  {name}: {}  # {unit}{paper}{}", (spec.get)(profile), spec.help);
+    }
+}
 
 /// The profiles built into the binary, by name.
 pub const BUILT_IN: &[(&str, &str)] = &[
-    ("husky", include_str!("../profiles/husky.yaml")),
-    ("turtlebot", include_str!("../profiles/turtlebot.yaml")),
+    ("husky", include_str!("../../profiles/husky.yaml")),
+    ("turtlebot", include_str!("../../profiles/turtlebot.yaml")),
 ];
 
 /// A robot profile.
@@ -47,150 +64,14 @@ pub struct Profile {
     pub health: HealthSettings,
 }
 
-/// The robot's name and speeds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotSettings {
-    /// Name, for display.
-    pub name: String,
-    /// Speed of an unhindered approach to the goal, m/s: the goal progress vital's ideal.
-    pub nominal_speed: f64,
-    /// Speed it can never reach on its own, m/s: the velocity vital's runaway threshold.
-    pub max_speed: f64,
-}
-
-/// The topic of each role.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Topics {
-    /// Fused odometry (`nav_msgs/Odometry`, e.g. robot_localization's `/odometry/filtered`).
-    pub ekf_odometry: Option<String>,
-    /// Raw wheel odometry (`nav_msgs/Odometry`).
-    pub raw_odometry: Option<String>,
-    /// IMU (`sensor_msgs/Imu`).
-    pub imu: Option<String>,
-    /// 2-D laser (`sensor_msgs/LaserScan`).
-    pub scan: Option<String>,
-    /// Goal (`geometry_msgs/PoseStamped` or `PoseWithCovarianceStamped`).
-    pub goal: Option<String>,
-}
-
-/// A goal position given in the profile, metres in the odometry frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FixedGoal {
-    /// x, metres.
-    pub x: f64,
-    /// y, metres.
-    pub y: f64,
-}
-
-/// The tick grid.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Sampling {
-    /// Ticks per second; the paper samples once a second (§III).
-    pub rate_hz: f64,
-}
-
-impl Default for Sampling {
-    fn default() -> Self {
-        Self { rate_hz: 1.0 }
-    }
-}
-
-/// When the task is done.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Task {
-    /// Planar distance to the last goal at which it counts as reached, metres.
-    pub goal_tolerance: f64,
-}
-
-impl Default for Task {
-    fn default() -> Self {
-        Self { goal_tolerance: 0.5 }
-    }
-}
-
-/// One vital's switch, weight and parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct VitalSettings {
-    /// Whether it takes part in the health.
-    #[serde(default = "yes")]
-    pub enabled: bool,
-    /// w_v, its weight in the health's combination (§III-C: all 1 in the paper).
-    #[serde(default = "one")]
-    pub weight: f64,
-    /// Its parameters, by the keys of its [`vitals::ParamSpec`]s.
-    #[serde(flatten)]
-    pub params: IndexMap<String, ParamValue>,
-}
-
-impl Default for VitalSettings {
-    fn default() -> Self {
-        Self { enabled: true, weight: 1.0, params: IndexMap::new() }
-    }
-}
-
-fn yes() -> bool {
-    true
-}
-fn one() -> f64 {
-    1.0
-}
-
-/// A parameter value: a number, or a flag.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum ParamValue {
-    /// On or off.
-    Flag(bool),
-    /// A number.
-    Number(f64),
-}
-
-impl ParamValue {
-    /// As a number (flags: 1 or 0).
-    pub fn as_f64(self) -> f64 {
-        match self {
-            Self::Flag(b) => f64::from(u8::from(b)),
-            Self::Number(x) => x,
-        }
-    }
-}
-
-/// How the vitals' P(suffering) combine into one, before the entropy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Combine {
-    /// Σ w_v·P_v / Σ w_v: the paper's η with P(v) = w_v = 1 (§III-C).
-    #[default]
-    Mean,
-    /// The largest P_v: one vital can sound the alarm alone.
-    Max,
-    /// 1 − Π (1 − P_v): independent causes of suffering.
-    NoisyOr,
-}
-
-/// The health's settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HealthSettings {
-    /// How the vitals combine.
-    pub combine: Combine,
-    /// Ticks in the entropy window (§III-C: 10).
-    pub window: usize,
-    /// Base of the logarithm (§III-C: 10).
-    pub log_base: f64,
-    /// An adverse event is a run of ticks with health below this (§V: −1.4 preceded failures).
-    pub alarm_below: f64,
-}
-
-impl Default for HealthSettings {
-    fn default() -> Self {
-        Self { combine: Combine::Mean, window: 10, log_base: 10.0, alarm_below: -1.4 }
-    }
+/// A setting with a value that cannot be right: its key path and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct InvalidSetting {
+    /// The key path, e.g. `vitals.velocity.a`.
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
 }
 
 /// Why a profile was refused.
@@ -267,7 +148,7 @@ impl Profile {
                 reason,
             }
         })?;
-        profile.validate().map_err(|(key, reason)| ProfileError::Invalid {
+        profile.validate().map_err(|InvalidSetting { key, reason }| ProfileError::Invalid {
             path: path.to_owned(),
             key,
             reason,
@@ -275,80 +156,86 @@ impl Profile {
         Ok(profile)
     }
 
-    /// Checks every value; on failure, the key path and the reason.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        fn positive(key: &str, v: f64) -> Result<(), (String, String)> {
-            if !v.is_finite() || v <= 0.0 {
-                return Err((key.into(), format!("must be a finite number above 0, not {v}")));
+    /// Checks every value against [`SETTINGS`] and each vital's [`vitals::ParamSpec`]s.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        let invalid = |key: &str, reason: String| Err(InvalidSetting { key: key.to_owned(), reason });
+        for spec in SETTINGS {
+            if let Some(reason) = spec.check((spec.get)(self)) {
+                return invalid(spec.key, reason);
             }
-            Ok(())
         }
-        fn finite(key: &str, v: f64) -> Result<(), (String, String)> {
-            if !v.is_finite() {
-                return Err((key.into(), format!("must be finite, not {v}")));
-            }
-            Ok(())
-        }
-        positive("robot.nominal_speed", self.robot.nominal_speed)?;
-        positive("robot.max_speed", self.robot.max_speed)?;
-        positive("sampling.rate_hz", self.sampling.rate_hz)?;
-        if self.sampling.rate_hz > 1000.0 {
-            return Err((
-                "sampling.rate_hz".into(),
-                "above 1000 Hz; the vitals are defined on a slow grid".into(),
-            ));
-        }
-        if !self.task.goal_tolerance.is_finite() || self.task.goal_tolerance < 0.0 {
-            return Err(("task.goal_tolerance".into(), "must be a finite distance ≥ 0 m".into()));
+        if self.health.log_base == 1.0 {
+            return invalid("health.log_base", "a logarithm cannot have base 1".into());
         }
         if let Some(g) = &self.goal {
-            finite("goal.x", g.x)?;
-            finite("goal.y", g.y)?;
+            for (key, v) in [("goal.x", g.x), ("goal.y", g.y)] {
+                if !v.is_finite() {
+                    return invalid(key, format!("must be finite, not {v}"));
+                }
+            }
         }
-        if self.health.window == 0 || self.health.window > 100_000 {
-            return Err(("health.window".into(), "must be between 1 and 100000 ticks".into()));
-        }
-        positive("health.log_base", self.health.log_base)?;
-        if self.health.log_base == 1.0 {
-            return Err(("health.log_base".into(), "a logarithm cannot have base 1".into()));
-        }
-        finite("health.alarm_below", self.health.alarm_below)?;
         for (id, settings) in &self.vitals {
             let Some(vital) = vitals::by_id(id) else {
-                let known: Vec<_> = vitals::REGISTRY.iter().map(|v| v.id()).collect();
-                return Err((format!("vitals.{id}"), format!("unknown vital; known: {}", known.join(", "))));
+                let known: Vec<_> = vitals::registry().iter().map(|v| v.id()).collect();
+                return invalid(
+                    &format!("vitals.{id}"),
+                    format!("unknown vital; known: {}", known.join(", ")),
+                );
             };
             if !settings.weight.is_finite() || settings.weight < 0.0 {
-                return Err((format!("vitals.{id}.weight"), "must be a finite weight ≥ 0".into()));
+                return invalid(&format!("vitals.{id}.weight"), "must be a finite weight ≥ 0".into());
             }
             for (key, value) in &settings.params {
                 let path = format!("vitals.{id}.{key}");
                 let Some(spec) = vital.params().iter().find(|s| s.key == key) else {
                     let known: Vec<_> = vital.params().iter().map(|s| s.key).collect();
-                    return Err((
-                        path,
+                    return invalid(
+                        &path,
                         format!("unknown parameter; {id} has: enabled, weight, {}", known.join(", ")),
-                    ));
+                    );
                 };
                 match (spec.kind, value) {
                     (ParamKind::Flag, ParamValue::Flag(_)) => {}
                     (ParamKind::Flag, ParamValue::Number(_)) => {
-                        return Err((path, "must be true or false".into()));
+                        return invalid(&path, "must be true or false".into());
                     }
-                    (_, ParamValue::Flag(_)) => return Err((path, "must be a number".into())),
+                    (_, ParamValue::Flag(_)) => return invalid(&path, "must be a number".into()),
                     (kind, ParamValue::Number(x)) => {
-                        finite(&path, *x)?;
+                        if !x.is_finite() {
+                            return invalid(&path, format!("must be finite, not {x}"));
+                        }
                         if *x < spec.min || *x > spec.max {
-                            return Err((path, format!("{x} is outside [{}, {}]", spec.min, spec.max)));
+                            return invalid(&path, format!("{x} is outside [{}, {}]", spec.min, spec.max));
                         }
                         if kind == ParamKind::Integer && x.fract() != 0.0 {
-                            return Err((path, format!("must be a whole number, not {x}")));
+                            return invalid(&path, format!("must be a whole number, not {x}"));
                         }
                     }
                 }
             }
         }
         Ok(())
+    }
+
+    /// What a stage of `vital` reads under this profile, ticks `dt_s` apart.
+    pub fn context(&self, vital: &dyn Vital, dt_s: f64) -> Context<'_> {
+        Context::new(vital, self.vitals.get(vital.id()), &self.robot, dt_s)
+    }
+
+    /// The value of `key` of `vital`, or the paper's when the profile does not set it (NaN for
+    /// a key the vital does not have).
+    pub fn param_value(&self, vital: &dyn Vital, key: &str) -> f64 {
+        self.context(vital, 1.0).param(key)
+    }
+
+    /// Sets `key` of `vital` (a flag for a flag parameter: any value but 0 is on).
+    pub fn set_param(&mut self, vital: &dyn Vital, key: &str, value: f64) {
+        let kind = vital.params().iter().find(|s| s.key == key).map(|s| s.kind);
+        let value = match kind {
+            Some(ParamKind::Flag) => ParamValue::Flag(value != 0.0),
+            _ => ParamValue::Number(value),
+        };
+        self.vitals.entry(vital.id().to_owned()).or_default().params.insert(key.to_owned(), value);
     }
 
     /// The topic mapped to `input`.
@@ -379,7 +266,7 @@ impl Profile {
     pub fn complete(&self) -> Self {
         let mut out = self.clone();
         let mut ordered = IndexMap::new();
-        for vital in vitals::REGISTRY {
+        for vital in vitals::registry() {
             let mut settings = self.vitals.get(vital.id()).cloned().unwrap_or_default();
             let mut params = IndexMap::new();
             for spec in vital.params() {
@@ -410,16 +297,7 @@ impl Profile {
         };
         let _ = writeln!(out, "robot:");
         let _ = writeln!(out, "  name: {:?}", full.robot.name);
-        let _ = writeln!(
-            out,
-            "  nominal_speed: {}  # m/s, speed of an unhindered approach",
-            full.robot.nominal_speed
-        );
-        let _ = writeln!(
-            out,
-            "  max_speed: {}  # m/s, never reached on its own: faster is a runaway",
-            full.robot.max_speed
-        );
+        write_settings(&mut out, &full, "robot.");
         let _ = writeln!(out, "topics:");
         let t = &full.topics;
         for (k, v) in [
@@ -439,12 +317,10 @@ impl Profile {
                 let _ = writeln!(out, "goal: null");
             }
         }
-        let _ = writeln!(
-            out,
-            "sampling:\n  rate_hz: {}  # ticks per second (paper: 1, §III)",
-            full.sampling.rate_hz
-        );
-        let _ = writeln!(out, "task:\n  goal_tolerance: {}  # m", full.task.goal_tolerance);
+        let _ = writeln!(out, "sampling:");
+        write_settings(&mut out, &full, "sampling.");
+        let _ = writeln!(out, "task:");
+        write_settings(&mut out, &full, "task.");
         let _ = writeln!(out, "vitals:");
         for (id, s) in &full.vitals {
             let Some(vital) = vitals::by_id(id) else { continue };
@@ -465,17 +341,9 @@ impl Profile {
                 let _ = writeln!(out, "    {}: {value}  # {unit}paper: {paper}; {}", spec.key, spec.help);
             }
         }
-        let h = &full.health;
-        let combine = match h.combine {
-            Combine::Mean => "mean",
-            Combine::Max => "max",
-            Combine::NoisyOr => "noisy_or",
-        };
         let _ = writeln!(out, "health:");
-        let _ = writeln!(out, "  combine: {combine}  # mean (paper), max, noisy_or");
-        let _ = writeln!(out, "  window: {}  # ticks (paper: 10)", h.window);
-        let _ = writeln!(out, "  log_base: {}  # paper: 10", h.log_base);
-        let _ = writeln!(out, "  alarm_below: {}  # paper: -1.4", h.alarm_below);
+        let _ = writeln!(out, "  combine: {}  # mean (paper), max, noisy_or", full.health.combine.key());
+        write_settings(&mut out, &full, "health.");
         out
     }
 
@@ -561,7 +429,7 @@ mod tests {
     #[test]
     fn saved_yaml_reads_back_to_the_same_profile() {
         let mut p = Profile::built_in("husky").unwrap();
-        vitals::set_param(&mut p, vitals::by_id("velocity").unwrap(), "a", 2.25);
+        p.set_param(vitals::by_id("velocity").unwrap(), "a", 2.25);
         let text = p.to_yaml(&["test".into()]);
         let back = Profile::from_yaml(&text, Path::new("saved.yaml")).unwrap();
         assert_eq!(back, p.complete());

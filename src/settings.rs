@@ -1,0 +1,145 @@
+//! The settings a profile holds, as plain data: the robot, the topic of each role, the tick
+//! grid, the task, each vital's switch, weight and constants, and the health.
+//!
+//! They live apart from [`crate::profile`] (which reads, checks and writes them) so that the
+//! vitals and the health can take the settings they read without depending on the profile:
+//! a vital's [`Context`](crate::vitals::Context) is made from its own [`VitalSettings`] and
+//! the [`RobotSettings`].
+
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+use crate::health::Combine;
+
+/// The robot's name and speeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSettings {
+    /// Name, for display.
+    pub name: String,
+    /// Speed of an unhindered approach to the goal, m/s: the goal progress vital's ideal.
+    pub nominal_speed: f64,
+    /// Speed it can never reach on its own, m/s: the velocity vital's runaway threshold.
+    pub max_speed: f64,
+}
+
+/// The topic of each role.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Topics {
+    /// Fused odometry (`nav_msgs/Odometry`, e.g. robot_localization's `/odometry/filtered`).
+    pub ekf_odometry: Option<String>,
+    /// Raw wheel odometry (`nav_msgs/Odometry`).
+    pub raw_odometry: Option<String>,
+    /// IMU (`sensor_msgs/Imu`).
+    pub imu: Option<String>,
+    /// 2-D laser (`sensor_msgs/LaserScan`).
+    pub scan: Option<String>,
+    /// Goal (`geometry_msgs/PoseStamped` or `PoseWithCovarianceStamped`).
+    pub goal: Option<String>,
+}
+
+/// A goal position given in the profile, metres in the odometry frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedGoal {
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+}
+
+/// The tick grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampling {
+    /// Ticks per second; the paper samples once a second (§III).
+    pub rate_hz: f64,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Self { rate_hz: 1.0 }
+    }
+}
+
+/// When the task is done.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    /// Planar distance to the last goal at which it counts as reached, metres.
+    pub goal_tolerance: f64,
+}
+
+impl Default for Task {
+    fn default() -> Self {
+        Self { goal_tolerance: 0.5 }
+    }
+}
+
+/// One vital's switch, weight and parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VitalSettings {
+    /// Whether it takes part in the health.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// w_v, its weight in the health's combination (§III-C: all 1 in the paper).
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// Its parameters, by the keys of its [`crate::vitals::ParamSpec`]s.
+    #[serde(flatten)]
+    pub params: IndexMap<String, ParamValue>,
+}
+
+impl Default for VitalSettings {
+    fn default() -> Self {
+        Self { enabled: true, weight: 1.0, params: IndexMap::new() }
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+fn one() -> f64 {
+    1.0
+}
+
+/// A parameter value: a number, or a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    /// On or off.
+    Flag(bool),
+    /// A number.
+    Number(f64),
+}
+
+impl ParamValue {
+    /// As a number (flags: 1 or 0).
+    pub fn as_f64(self) -> f64 {
+        match self {
+            Self::Flag(b) => f64::from(u8::from(b)),
+            Self::Number(x) => x,
+        }
+    }
+}
+
+/// The health's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthSettings {
+    /// How the vitals combine.
+    pub combine: Combine,
+    /// Ticks in the entropy window (§III-C: 10).
+    pub window: usize,
+    /// Base of the logarithm (§III-C: 10).
+    pub log_base: f64,
+    /// An adverse event is a run of ticks with health below this (§V: −1.4 preceded failures).
+    pub alarm_below: f64,
+}
+
+impl Default for HealthSettings {
+    fn default() -> Self {
+        Self { combine: Combine::Mean, window: 10, log_base: 10.0, alarm_below: -1.4 }
+    }
+}
