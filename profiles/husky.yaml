@@ -17,39 +17,40 @@ sampling:
 task:
   goal_tolerance: 0.5  # m: move_base's xy_goal_tolerance is 0.2–0.5 m; the paper's runs end at the goal
 vitals:
-  goal_progress:       # ḋ_g (§IV-A)
+  goal_progress:       # ḋ_g (§III-A)
     enabled: true
-    weight: 1.0        # w_v = 1 for every vital (§III-C)
-    lag_ticks: 3       # L = 3 (§IV-A)
+    weight: 1.0        # w_v = 1 for every vital (§IV)
+    lag_ticks: 3       # L = 3 (§III-A)
     normalise: true    # event in [-1, 1] against an ideal approach at nominal_speed
-    a: -6.0            # §IV-A
-    b: -0.15           # §IV-A
-  jerk:                # ȧ_z (§IV-B)
+    a: -6.0            # §III-A
+    b: -0.15           # §III-A
+  jerk:                # ȧ_z (§III-B)
     enabled: true
     weight: 1.0
-    imu_window_s: 1.0  # one IMU mean per second (§IV-B)
-    sigma1: 0.4        # σ₁ (§IV-B)
-    sigma2: -0.9       # σ₂ (§IV-B)
-  localisation:        # δ̇_loc (§IV-C)
+    imu_window_s: 1.0  # one IMU mean per second (§III-B)
+    sigma1: 0.4        # σ₁ (§III-B)
+    sigma2: -0.9       # σ₂ (§III-B)
+  localisation:        # δ̇_loc (§III-C)
     enabled: true
     weight: 1.0
-    drift_rate_threshold_m_per_s: 0.01  # §IV-C
-    gain_per_s: 0.2                     # P = min(0.2·e, 1) (§IV-C)
-  velocity:            # ẋ (§IV-D)
+    drift_rate_threshold_m_per_s: 0.01  # §III-C
+    gain_per_s: 0.2                     # P = min(0.2·e, 1) (§III-C)
+  velocity:            # ẋ (§III-D)
     enabled: true
     weight: 1.0
-    stall_speed_m_per_s: 0.01  # §IV-D
-    a: 1.5             # §IV-D
-    b: 2.5             # §IV-D
-  laser_noise:         # σ_noise (§IV-E)
+    stall_speed_m_per_s: 0.01  # §III-D
+    a: 1.5             # §III-D
+    b: 2.5             # §III-D
+  laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
-    image_size_px: 600 # 600×600 image (§IV-E)
-    px_per_m: 40.0     # 40 px/m: the LMS-111's 20 m range would overflow it; 7.5 m fits (§IV-E)
-    a: 5.0             # §IV-E
-    b: 1.0             # §IV-E
+    image_size_px: 600 # 600×600 image (§III-E)
+    px_per_m: 40.0     # 40 px/m: the LMS-111's 20 m range would overflow it; 7.5 m fits (§III-E)
+    a: 5.0             # §III-E
+    b: 1.0             # §III-E
 health:
-  combine: mean        # the paper's η with P(v) = w_v = 1 (§III-C)
-  window: 10           # ticks (§III-C)
-  log_base: 10.0       # §III-C
-  alarm_below: -1.4    # the level the paper saw before failures (§V)
+  combine: mean        # the paper's η with P(v) = w_v = 1 (§IV)
+  window: 10           # ticks (§IV)
+  log_base: 10.0       # §IV
+  alarm_below: -1.4    # the level the paper saw before failures (§VI)
+  alarm_p_above: 0.5   # also an alarm where a window's mean P(suffering) is above this (null: off)

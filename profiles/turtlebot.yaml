@@ -17,39 +17,40 @@ sampling:
 task:
   goal_tolerance: 0.25 # m: nav2's default xy_goal_tolerance for the TurtleBot3
 vitals:
-  goal_progress:       # ḋ_g (§IV-A)
+  goal_progress:       # ḋ_g (§III-A)
     enabled: true
     weight: 1.0
-    lag_ticks: 3       # paper (§IV-A)
+    lag_ticks: 3       # paper (§III-A)
     normalise: true    # the event is relative to nominal_speed, so the paper's a, b carry over
-    a: -6.0            # paper (§IV-A)
-    b: -0.15           # paper (§IV-A)
-  jerk:                # ȧ_z (§IV-B)
+    a: -6.0            # paper (§III-A)
+    b: -0.15           # paper (§III-A)
+  jerk:                # ȧ_z (§III-B)
     enabled: true
     weight: 1.0
-    imu_window_s: 1.0  # paper (§IV-B)
-    sigma1: 0.4        # paper (§IV-B)
+    imu_window_s: 1.0  # paper (§III-B)
+    sigma1: 0.4        # paper (§III-B)
     sigma2: -0.6       # narrower than the Husky's −0.9: 1 kg and a tall, narrow base topple sooner
-  localisation:        # δ̇_loc (§IV-C)
+  localisation:        # δ̇_loc (§III-C)
     enabled: true
     weight: 1.0
     drift_rate_threshold_m_per_s: 0.005  # half the Husky's 0.01: drift at half the speed scale
-    gain_per_s: 0.2                      # paper (§IV-C)
-  velocity:            # ẋ (§IV-D)
+    gain_per_s: 0.2                      # paper (§III-C)
+  velocity:            # ẋ (§III-D)
     enabled: true
     weight: 1.0
     stall_speed_m_per_s: 0.005  # half the Husky's 0.01, in proportion to its speed
-    a: 1.5             # paper (§IV-D)
-    b: 2.5             # paper (§IV-D)
-  laser_noise:         # σ_noise (§IV-E)
+    a: 1.5             # paper (§III-D)
+    b: 2.5             # paper (§III-D)
+  laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
-    image_size_px: 600 # paper (§IV-E)
+    image_size_px: 600 # paper (§III-E)
     px_per_m: 80.0     # the LDS reaches 3.5 m: 80 px/m fills the 600 px image as 40 px/m does for 7.5 m
-    a: 5.0             # paper (§IV-E)
-    b: 1.0             # paper (§IV-E)
+    a: 5.0             # paper (§III-E)
+    b: 1.0             # paper (§III-E)
 health:
-  combine: mean        # §III-C
-  window: 10           # §III-C
-  log_base: 10.0       # §III-C
-  alarm_below: -1.4    # §V
+  combine: mean        # §IV
+  window: 10           # §IV
+  log_base: 10.0       # §IV
+  alarm_below: -1.4    # §VI
+  alarm_p_above: 0.5   # also an alarm where a window's mean P(suffering) is above this (null: off)

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use crate::health::{self, AdverseEvent};
+use crate::health::{self, AdverseEvent, AlarmRule};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
 use crate::vitals::{Stage, Vital, registry};
@@ -89,6 +89,10 @@ pub struct Analysis {
     vitals: Vec<VitalCache>,
     combine_key: Option<Vec<f64>>,
     p_suffering: Vec<Option<f64>>,
+    /// P(suffering) where every member vital has a P: what the health is taken over.
+    p_complete: Vec<Option<f64>>,
+    window_mean_p: Vec<Option<f64>>,
+    alarms: Vec<Option<AlarmRule>>,
     health_key: Option<Vec<f64>>,
     health: Vec<Option<f64>>,
     end_key: Option<f64>,
@@ -126,6 +130,9 @@ impl Analysis {
             vitals: vec![VitalCache::default(); registry().len()],
             combine_key: None,
             p_suffering: Vec::new(),
+            p_complete: Vec::new(),
+            window_mean_p: Vec::new(),
+            alarms: Vec::new(),
             health_key: None,
             health: Vec::new(),
             end_key: None,
@@ -196,23 +203,27 @@ impl Analysis {
             combine_key.extend([f64::from(u8::from(on)), profile.weight(vital.id())]);
         }
         let vitals_changed = changes.vitals.iter().any(Option::is_some);
+        let members: Vec<(&str, f64, &[Option<f64>])> = registry()
+            .iter()
+            .enumerate()
+            .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
+            .map(|(i, v)| (v.id(), profile.weight(v.id()), self.vitals[i].series.p.as_slice()))
+            .collect();
         if vitals_changed || self.combine_key.as_ref() != Some(&combine_key) {
-            let members: Vec<(f64, &[Option<f64>])> = registry()
-                .iter()
-                .enumerate()
-                .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
-                .map(|(i, v)| (profile.weight(v.id()), self.vitals[i].series.p.as_slice()))
-                .collect();
             let mode = profile.health.combine;
             self.p_suffering = (0..ticks.len())
-                .map(|k| health::combine(mode, members.iter().filter_map(|(w, p)| p[k].map(|p| (*w, p)))))
+                .map(|k| health::combine(mode, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p)))))
                 .collect();
+            let series: Vec<&[Option<f64>]> = members.iter().map(|(_, _, p)| *p).collect();
+            self.p_complete = health::complete_p(&self.p_suffering, &series);
             self.combine_key = Some(combine_key);
             changes.health = true;
         }
-        let health_key = vec![profile.health.window as f64, profile.health.log_base];
+        let h = &profile.health;
+        let health_key = vec![h.window as f64, h.log_base];
         if changes.health || self.health_key.as_ref() != Some(&health_key) {
-            self.health = health::health(&self.p_suffering, profile.health.window, profile.health.log_base);
+            self.health = health::health(&self.p_complete, h.window, h.log_base);
+            self.window_mean_p = health::window_mean(&self.p_complete, h.window);
             self.health_key = Some(health_key);
             changes.health = true;
         }
@@ -222,16 +233,14 @@ impl Analysis {
             self.end = end;
             self.end_key = Some(profile.task.goal_tolerance);
         }
-        let events_key = vec![profile.health.alarm_below, self.end.ticks as f64];
+        // alarm_p_above is in [0, 1] when set, so −1 stands for "off" in the key.
+        let events_key = vec![h.alarm_below, h.alarm_p_above.unwrap_or(-1.0), h.window as f64, self.end.ticks as f64];
         if changes.health || vitals_changed || self.events_key.as_ref() != Some(&events_key) {
             let n = self.end.ticks;
-            let members: Vec<(&str, &[Option<f64>])> = registry()
-                .iter()
-                .enumerate()
-                .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
-                .map(|(i, v)| (v.id(), &self.vitals[i].series.p[..n]))
-                .collect();
-            self.events = health::adverse_events(&self.health[..n], profile.health.alarm_below, dt, &members);
+            self.alarms =
+                health::alarms(&self.health[..n], &self.window_mean_p[..n], h.alarm_below, h.alarm_p_above);
+            let cut: Vec<health::Member<'_>> = members.iter().map(|(id, w, p)| (*id, *w, &p[..n])).collect();
+            self.events = health::adverse_events(&self.alarms, &self.health[..n], dt, h.window, &cut);
             self.events_key = Some(events_key);
             changes.events = true;
         }
@@ -286,6 +295,17 @@ impl Analysis {
         &self.health[..self.end.ticks]
     }
 
+    /// The mean P(suffering) of each tick's health window, where the health is defined: what
+    /// `health.alarm_p_above` is compared with.
+    pub fn window_mean_p(&self) -> &[Option<f64>] {
+        &self.window_mean_p[..self.end.ticks]
+    }
+
+    /// The alarm rule that holds at each tick, if any.
+    pub fn alarms(&self) -> &[Option<AlarmRule>] {
+        &self.alarms
+    }
+
     /// The adverse events.
     pub fn adverse_events(&self) -> &[AdverseEvent] {
         &self.events
@@ -304,8 +324,10 @@ impl Analysis {
                 (v.id().to_owned(), (!p.is_empty()).then(|| p.iter().sum::<f64>() / p.len() as f64))
             })
             .collect();
+        let warm_up_ticks = self.health().iter().position(Option::is_some).unwrap_or(self.len());
         Summary {
             ticks: self.len(),
+            warm_up_ticks,
             duration_s: self.len().saturating_sub(1) as f64 * self.ticks.dt_s,
             reached_goal: self.end.reached,
             t_comp_s: self.end.t_comp_s,
@@ -381,6 +403,9 @@ impl SeriesKey {
 pub struct Summary {
     /// Ticks analysed.
     pub ticks: usize,
+    /// Ticks before the first defined health: until every observed vital has a P over a whole
+    /// window, the health is left undefined rather than taken over fewer vitals.
+    pub warm_up_ticks: usize,
     /// From t_s to the last tick analysed, seconds.
     pub duration_s: f64,
     /// Whether the last goal was reached within the tolerance.

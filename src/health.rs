@@ -1,4 +1,4 @@
-//! Robot health (§III-C): the vitals' P(suffering) combined per tick, then an entropy over a
+//! Robot health (§IV): the vitals' P(suffering) combined per tick, then an entropy over a
 //! window of ticks, and the adverse events where it falls below the alarm level.
 //!
 //! H(k) = Σ_{i = k−W+1..k} P(i)·log_b P(i), with 0·log 0 = 0. H is ≤ 0 and is lowest when P
@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Combine {
-    /// Σ w_v·P_v / Σ w_v: the paper's η with P(v) = w_v = 1 (§III-C).
+    /// Σ w_v·P_v / Σ w_v: the paper's η with P(v) = w_v = 1 (§IV).
     #[default]
     Mean,
     /// The largest P_v: one vital can sound the alarm alone.
@@ -93,7 +93,76 @@ pub fn health(p_suffering: &[Option<f64>], window: usize, log_base: f64) -> Vec<
     out
 }
 
-/// A maximal run of ticks with health below the alarm level.
+/// P(suffering) where every vital observed in the recording has a P at the tick, else `None`:
+/// what the health is taken over. A tick where one vital has no P yet (goal progress waits for
+/// its lag and filter) combines fewer vitals and reads another scale, so a health window that
+/// holds such a tick is left undefined rather than biased (the warm-up of each run).
+pub fn complete_p(p_suffering: &[Option<f64>], members: &[&[Option<f64>]]) -> Vec<Option<f64>> {
+    (0..p_suffering.len())
+        .map(|k| {
+            let all = !members.is_empty() && members.iter().all(|p| p.get(k).is_some_and(Option::is_some));
+            p_suffering[k].filter(|_| all)
+        })
+        .collect()
+}
+
+/// The mean of `p` over the `window` ticks ending at each tick, defined where all of them are.
+pub fn window_mean(p: &[Option<f64>], window: usize) -> Vec<Option<f64>> {
+    let window = window.max(1);
+    (0..p.len())
+        .map(|k| {
+            let from = (k + 1).checked_sub(window)?;
+            let values: Option<Vec<f64>> = p[from..=k].iter().copied().collect();
+            values.map(|v| v.iter().sum::<f64>() / window as f64)
+        })
+        .collect()
+}
+
+/// Which alarm rule holds at a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AlarmRule {
+    /// The paper's rule (§VI): the health is below `health.alarm_below`.
+    Health,
+    /// The window's mean P(suffering) is above `health.alarm_p_above`: the case the entropy
+    /// cannot see, since Σ P·log P reads P = 1 as healthy as P = 0.
+    Suffering,
+}
+
+impl AlarmRule {
+    /// Its name in the CSV and the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Health => "health",
+            Self::Suffering => "suffering",
+        }
+    }
+}
+
+/// The rule that holds at each tick, the paper's first: `Health` where H < `alarm_below`,
+/// else `Suffering` where the window's mean P is above `alarm_p_above` (when set).
+pub fn alarms(
+    health: &[Option<f64>],
+    window_mean_p: &[Option<f64>],
+    alarm_below: f64,
+    alarm_p_above: Option<f64>,
+) -> Vec<Option<AlarmRule>> {
+    (0..health.len())
+        .map(|k| {
+            if health[k].is_some_and(|h| h < alarm_below) {
+                Some(AlarmRule::Health)
+            } else if let (Some(limit), Some(Some(p))) = (alarm_p_above, window_mean_p.get(k))
+                && *p > limit
+            {
+                Some(AlarmRule::Suffering)
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// A maximal run of ticks on which an alarm rule holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdverseEvent {
     /// First tick of the run.
@@ -104,39 +173,59 @@ pub struct AdverseEvent {
     pub start_s: f64,
     /// End, seconds since t_s.
     pub end_s: f64,
-    /// Lowest health in the run.
+    /// Lowest health in the run (where defined).
     pub lowest_health: f64,
-    /// The vital with the highest mean P(suffering) over the run.
+    /// The rules that held on some tick of the run, the paper's first.
+    pub rules: Vec<AlarmRule>,
+    /// The vital with the largest share of Σ w·P over the ticks whose health windows make up
+    /// the event (from W − 1 ticks before its start to its end).
     pub dominant_vital: Option<String>,
 }
 
-/// The adverse events of `health` below `alarm_below`, each with its dominant vital among
-/// `vitals` (id, P series).
+impl AdverseEvent {
+    /// The rules that fired, as the summary and the viewer name them (`health`, `suffering`,
+    /// `health+suffering`).
+    pub fn rules_text(&self) -> String {
+        self.rules.iter().map(|r| r.name()).collect::<Vec<_>>().join("+")
+    }
+}
+
+/// One vital as the adverse events see it: id, weight w_v and its P series.
+pub type Member<'a> = (&'a str, f64, &'a [Option<f64>]);
+
+/// The adverse events: the maximal runs of ticks with an alarm, each with the rules that fired
+/// and its dominant vital among `vitals` over the health windows of its ticks (`window` W).
 pub fn adverse_events(
+    alarms: &[Option<AlarmRule>],
     health: &[Option<f64>],
-    alarm_below: f64,
     dt_s: f64,
-    vitals: &[(&str, &[Option<f64>])],
+    window: usize,
+    vitals: &[Member<'_>],
 ) -> Vec<AdverseEvent> {
     let mut events = Vec::new();
     let mut k = 0;
-    while k < health.len() {
-        if !health[k].is_some_and(|h| h < alarm_below) {
+    while k < alarms.len() {
+        if alarms[k].is_none() {
             k += 1;
             continue;
         }
         let start = k;
-        let mut lowest = f64::INFINITY;
-        while k < health.len() && health[k].is_some_and(|h| h < alarm_below) {
-            lowest = lowest.min(health[k].unwrap_or(f64::INFINITY));
+        let (mut lowest, mut rules) = (f64::INFINITY, Vec::new());
+        while let Some(Some(rule)) = alarms.get(k) {
+            lowest = lowest.min(health.get(k).copied().flatten().unwrap_or(f64::INFINITY));
+            if !rules.contains(rule) {
+                rules.push(*rule);
+            }
             k += 1;
         }
+        rules.sort();
         let end = k - 1;
+        let from = start.saturating_sub(window.max(1) - 1);
         let dominant = vitals
             .iter()
-            .filter_map(|(id, p)| {
-                let values: Vec<f64> = p.get(start..=end)?.iter().flatten().copied().collect();
-                (!values.is_empty()).then(|| (*id, values.iter().sum::<f64>() / values.len() as f64))
+            .filter_map(|(id, w, p)| {
+                let share: f64 = p.get(from..=end)?.iter().flatten().map(|p| w * p).sum();
+                (share > 0.0).then_some((*id, share))
             })
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(id, _)| id.to_owned());
@@ -146,6 +235,7 @@ pub fn adverse_events(
             start_s: start as f64 * dt_s,
             end_s: end as f64 * dt_s,
             lowest_health: lowest,
+            rules,
             dominant_vital: dominant,
         });
     }
@@ -196,10 +286,60 @@ mod tests {
         let h = [Some(-1.0), Some(-1.5), Some(-1.6), Some(-1.0), None, Some(-1.45)];
         let a = [Some(0.9); 6];
         let b = [Some(0.1), Some(0.1), Some(0.1), Some(0.1), Some(0.1), Some(0.95)];
-        let events = adverse_events(&h, -1.4, 1.0, &[("a", &a), ("b", &b)]);
+        let alarm = alarms(&h, &[None; 6], -1.4, None);
+        let events = adverse_events(&alarm, &h, 1.0, 1, &[("a", 1.0, &a), ("b", 1.0, &b)]);
         assert_eq!(events.len(), 2);
         assert_eq!((events[0].start_tick, events[0].end_tick, events[0].lowest_health), (1, 2, -1.6));
         assert_eq!(events[0].dominant_vital.as_deref(), Some("a"));
         assert_eq!(events[1].dominant_vital.as_deref(), Some("b"));
+        assert_eq!(events[0].rules, [AlarmRule::Health]);
+    }
+
+    #[test]
+    fn the_dominant_vital_is_weighed_over_the_health_windows_of_the_event() {
+        // A rose over the ticks before the alarm, whose P made up its health windows; B rose only
+        // on the event's own tick. Over the event alone B dominates; over its windows (W = 4:
+        // ticks 2 to 5) A does, Σ A = 0.9·3 + 0.2 = 2.9 against Σ B = 0.1·3 + 0.8 = 1.1.
+        let h = [Some(-1.0), Some(-1.0), Some(-1.0), Some(-1.0), Some(-1.0), Some(-1.5)];
+        let a = [Some(0.1), Some(0.1), Some(0.9), Some(0.9), Some(0.9), Some(0.2)];
+        let b = [Some(0.1), Some(0.1), Some(0.1), Some(0.1), Some(0.1), Some(0.8)];
+        let alarm = alarms(&h, &[None; 6], -1.4, None);
+        let one = adverse_events(&alarm, &h, 1.0, 1, &[("a", 1.0, &a), ("b", 1.0, &b)]);
+        assert_eq!(one[0].dominant_vital.as_deref(), Some("b"));
+        let four = adverse_events(&alarm, &h, 1.0, 4, &[("a", 1.0, &a), ("b", 1.0, &b)]);
+        assert_eq!(four[0].dominant_vital.as_deref(), Some("a"));
+        // The weights count: B at weight 3 outweighs A (3.3 against 2.9).
+        let heavy = adverse_events(&alarm, &h, 1.0, 4, &[("a", 1.0, &a), ("b", 3.0, &b)]);
+        assert_eq!(heavy[0].dominant_vital.as_deref(), Some("b"));
+    }
+
+    #[test]
+    fn saturated_suffering_reads_healthy_but_raises_the_suffering_alarm() {
+        // P = 0.98 on every tick of a 10-tick window: H = 10·0.98·log10(0.98) ≈ −0.086, far above
+        // −1.4, yet the robot is certainly suffering; the window's mean P (0.98) is above 0.5.
+        let p = vec![Some(0.98); 12];
+        let h = health(&p, 10, 10.0);
+        let h9 = h[9].unwrap();
+        assert!((h9 - 10.0 * 0.98 * 0.98f64.log10()).abs() < 1e-12 && h9 > -0.1);
+        let mean = window_mean(&p, 10);
+        assert_eq!(mean[8], None);
+        assert!((mean[9].unwrap() - 0.98).abs() < 1e-12);
+        let alarm = alarms(&h, &mean, -1.4, Some(0.5));
+        assert_eq!(alarm[9], Some(AlarmRule::Suffering));
+        assert!(alarm[..9].iter().all(Option::is_none));
+        let events = adverse_events(&alarm, &h, 1.0, 10, &[("v", 1.0, &p)]);
+        assert_eq!((events.len(), events[0].start_tick, events[0].end_tick), (1, 9, 11));
+        assert_eq!(events[0].rules, [AlarmRule::Suffering]);
+        // Turned off, only the paper's rule is left, and it does not fire.
+        assert!(alarms(&h, &mean, -1.4, None).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn complete_p_is_defined_only_where_every_member_has_a_p() {
+        let p = [Some(0.2), Some(0.3), Some(0.4), None];
+        let a = [Some(0.1), Some(0.1), Some(0.1), Some(0.1)];
+        let b = [None, Some(0.5), Some(0.7), Some(0.1)];
+        assert_eq!(complete_p(&p, &[&a, &b]), vec![None, Some(0.3), Some(0.4), None]);
+        assert_eq!(complete_p(&p, &[]), vec![None; 4]);
     }
 }

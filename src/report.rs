@@ -11,7 +11,8 @@ use crate::recording::RecordingInfo;
 use crate::vitals::{Stage, registry};
 
 /// The CSV header: `time_s`, then `<id>.signal`, `<id>.event`, `<id>.p` per vital in registry
-/// order, then `p_suffering`, `health`.
+/// order, then `p_suffering`, `health` (empty during the warm-up) and `alarm` (the rule that
+/// holds at the tick: `health`, `suffering`, or empty).
 pub fn csv_header() -> Vec<String> {
     let mut columns = vec!["time_s".to_owned()];
     for v in registry() {
@@ -19,7 +20,7 @@ pub fn csv_header() -> Vec<String> {
             columns.push(format!("{}.{}", v.id(), stage.column()));
         }
     }
-    columns.extend(["p_suffering".to_owned(), "health".to_owned()]);
+    columns.extend(["p_suffering".to_owned(), "health".to_owned(), "alarm".to_owned()]);
     columns
 }
 
@@ -34,15 +35,15 @@ pub fn write_csv(analysis: &Analysis, out: &mut dyn Write) -> std::io::Result<()
     csv.write_record(csv_header())?;
     let ticks = analysis.ticks();
     let views: Vec<_> = (0..registry().len()).map(|i| analysis.vital(i)).collect();
-    let (p, h) = (analysis.p_suffering(), analysis.health());
-    let mut row = Vec::with_capacity(3 + 3 * views.len());
+    let (p, h, alarm) = (analysis.p_suffering(), analysis.health(), analysis.alarms());
+    let mut row = Vec::with_capacity(4 + 3 * views.len());
     for k in 0..analysis.len() {
         row.clear();
         row.push(format!("{}", ticks.time_s(k)));
         for v in &views {
             row.extend(Stage::ALL.map(|s| cell(v.stage(s)[k])));
         }
-        row.extend([cell(p[k]), cell(h[k])]);
+        row.extend([cell(p[k]), cell(h[k]), alarm[k].map_or("", |r| r.name()).to_owned()]);
         csv.write_record(&row)?;
     }
     csv.flush()
@@ -79,6 +80,7 @@ pub fn to_json(analysis: &Analysis, info: &RecordingInfo) -> Value {
         "vitals": vitals,
         "p_suffering": series(analysis.p_suffering()),
         "health": series(analysis.health()),
+        "alarm": analysis.alarms().iter().map(|a| a.map(|r| r.name())).collect::<Vec<_>>(),
     })
 }
 
@@ -134,18 +136,30 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         };
         let _ = writeln!(out, "  {:<14} {state}", v.id());
     }
+    let _ = writeln!(
+        out,
+        "warm-up     {} ticks ({:.1} s) before every observed vital fills a health window",
+        s.warm_up_ticks,
+        s.warm_up_ticks as f64 * ticks.dt_s
+    );
+    let h = &analysis.profile().health;
+    let rules = match h.alarm_p_above {
+        Some(p) => format!("health < {}, or window mean P(suffering) > {p}", h.alarm_below),
+        None => format!("health < {}", h.alarm_below),
+    };
     if s.adverse_events.is_empty() {
-        let _ = writeln!(out, "adverse events: none below {}", analysis.profile().health.alarm_below);
+        let _ = writeln!(out, "adverse events: none ({rules})");
     } else {
-        let _ = writeln!(out, "adverse events (health < {}):", analysis.profile().health.alarm_below);
+        let _ = writeln!(out, "adverse events ({rules}):");
         for e in &s.adverse_events {
             let _ = writeln!(
                 out,
-                "  {:>8.1} s – {:>8.1} s  lowest {:.3}  dominant {}",
+                "  {:>8.1} s – {:>8.1} s  lowest {:.3}  dominant {}  alarm {}",
                 e.start_s,
                 e.end_s,
                 e.lowest_health,
-                e.dominant_vital.as_deref().unwrap_or("—")
+                e.dominant_vital.as_deref().unwrap_or("—"),
+                e.rules_text()
             );
         }
     }

@@ -83,7 +83,7 @@ pub struct VitalSettings {
     /// Whether it takes part in the health.
     #[serde(default = "yes")]
     pub enabled: bool,
-    /// w_v, its weight in the health's combination (§III-C: all 1 in the paper).
+    /// w_v, its weight in the health's combination (§IV: all 1 in the paper).
     #[serde(default = "one")]
     pub weight: f64,
     /// Its parameters, by the keys of its [`crate::vitals::ParamSpec`]s.
@@ -130,16 +130,25 @@ impl ParamValue {
 pub struct HealthSettings {
     /// How the vitals combine.
     pub combine: Combine,
-    /// Ticks in the entropy window (§III-C: 10).
+    /// Ticks in the entropy window (§IV: 10).
     pub window: usize,
-    /// Base of the logarithm (§III-C: 10).
+    /// Base of the logarithm (§IV: 10).
     pub log_base: f64,
-    /// An adverse event is a run of ticks with health below this (§V: −1.4 preceded failures).
+    /// An adverse event is a run of ticks with health below this (§VI: −1.4 preceded failures).
     pub alarm_below: f64,
+    /// A second alarm rule: a run of ticks whose health window has a mean P(suffering) above
+    /// this is an adverse event too (`null`: off). The entropy reads P = 1 as healthy as P = 0,
+    /// so without it a robot certainly suffering can sit above the alarm.
+    #[serde(default = "half")]
+    pub alarm_p_above: Option<f64>,
+}
+
+fn half() -> Option<f64> {
+    Some(0.5)
 }
 
 impl Default for HealthSettings {
     fn default() -> Self {
-        Self { combine: Combine::Mean, window: 10, log_base: 10.0, alarm_below: -1.4 }
+        Self { combine: Combine::Mean, window: 10, log_base: 10.0, alarm_below: -1.4, alarm_p_above: half() }
     }
 }

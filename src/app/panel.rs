@@ -177,6 +177,15 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
     for key in ["health.window", "health.log_base", "health.alarm_below"] {
         setting_widget(ui, &mut tuner.profile, key, &mut Vec::new());
     }
+    let h = &mut tuner.profile.health;
+    ui.horizontal(|ui| {
+        let mut on = h.alarm_p_above.is_some();
+        ui.checkbox(&mut on, "also alarm on mean P above")
+            .on_hover_text("the entropy reads P = 1 as healthy as P = 0; this rule sees saturated suffering");
+        let mut limit = h.alarm_p_above.unwrap_or(0.5);
+        ui.add_enabled(on, egui::DragValue::new(&mut limit).speed(0.01).range(0.0..=1.0).max_decimals(3));
+        h.alarm_p_above = on.then_some(limit);
+    });
     if ui.small_button("paper values").clicked() {
         tuner.profile.health = Default::default();
     }
@@ -199,11 +208,12 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
     let dt = tuner.analysis().ticks().dt_s;
     for e in &s.adverse_events {
         let text = format!(
-            "{:.1}–{:.1} s  H {:.2}  {}",
+            "{:.1}–{:.1} s  H {:.2}  {}  ({})",
             e.start_s,
             e.end_s,
             e.lowest_health,
-            e.dominant_vital.as_deref().unwrap_or("—")
+            e.dominant_vital.as_deref().unwrap_or("—"),
+            e.rules_text()
         );
         if ui.link(text).on_hover_text("move the time cursor here").clicked() {
             actions.push(Action::Seek(start_ns + (e.start_tick as f64 * dt * 1e9) as u64));

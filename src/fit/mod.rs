@@ -59,7 +59,7 @@
 //!
 //! [`fit_rho`] takes trials of one task at several levels of degradation and searches the
 //! probability-stage constants for the most negative Spearman ρ between each run's average
-//! health and its T_comp, over the runs that reached their goal (the paper's check, §V). The
+//! health and its T_comp, over the runs that reached their goal (the paper's check, §VI). The
 //! health is a window sum of a mean over all vitals, so the objective couples every constant:
 //! the search is coordinate-wise (each constant in turn tried at ×¼ … ×4 of its value within
 //! its allowed range, a change kept only when ρ falls), for a few rounds. It starts from the

@@ -164,6 +164,11 @@ impl Profile {
                 return invalid(spec.key, reason);
             }
         }
+        if let Some(p) = self.health.alarm_p_above
+            && !(0.0..=1.0).contains(&p)
+        {
+            return invalid("health.alarm_p_above", format!("must be a probability in [0, 1] or null, not {p}"));
+        }
         if self.health.log_base == 1.0 {
             return invalid("health.log_base", "a logarithm cannot have base 1".into());
         }
@@ -344,6 +349,11 @@ impl Profile {
         let _ = writeln!(out, "health:");
         let _ = writeln!(out, "  combine: {}  # mean (paper), max, noisy_or", full.health.combine.key());
         write_settings(&mut out, &full, "health.");
+        let p_above = full.health.alarm_p_above.map_or("null".to_owned(), |p| p.to_string());
+        let _ = writeln!(
+            out,
+            "  alarm_p_above: {p_above}  # also an adverse event where a window's mean P(suffering) is above this (null: off)"
+        );
         out
     }
 

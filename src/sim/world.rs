@@ -46,7 +46,7 @@ impl Arena {
     /// The hall every scenario uses: 24 m × 8 m, the robot's lane 1.25 m from the south wall
     /// and 1.25 m from a row of boxes, 19.5 m from start to goal (about 40 s at 0.5 m/s).
     ///
-    /// The layout is chosen for the laser noise vital (§IV-E), which draws the scan into a
+    /// The layout is chosen for the laser noise vital (§III-E), which draws the scan into a
     /// 15 m × 15 m image at 40 px/m: walls parallel to the lane and close to it are drawn as
     /// unbroken straight lines, which Immerkær's mask cancels, so a clean scan scores low and
     /// range noise (which breaks the lines up) scores high. The north wall and the pillars are

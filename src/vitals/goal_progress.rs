@@ -1,9 +1,9 @@
-//! Goal progress ḋ_g (§IV-A): is the robot closing on its goal at the speed it should?
+//! Goal progress ḋ_g (§III-A): is the robot closing on its goal at the speed it should?
 
 use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 
-/// The matched-filter template over the last ten signals, newest first (§IV-A): the response of
+/// The matched-filter template over the last ten signals, newest first (§III-A): the response of
 /// an ideal approach, ramping up and back down so that one odd tick does not dominate.
 pub const TEMPLATE: [f64; 10] = [0.0, -0.625, -1.25, -1.875, -2.5, -2.0, -1.5, -1.0, -0.5, 0.0];
 
@@ -17,7 +17,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Integer,
         paper: 3.0,
         unit: "ticks",
-        help: "L: the signal is (d(k) − d(k−L)) / (L·Δ) (§IV-A)",
+        help: "L: the signal is (d(k) − d(k−L)) / (L·Δ) (§III-A)",
         min: 1.0,
         max: 100.0,
     },
@@ -37,7 +37,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: -6.0,
         unit: "",
-        help: "sigmoid steepness (§IV-A); negative: good progress means low P",
+        help: "sigmoid steepness (§III-A); negative: good progress means low P",
         min: -100.0,
         max: 100.0,
     },
@@ -47,7 +47,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: -0.15,
         unit: "",
-        help: "event at which P = 0.5 (§IV-A)",
+        help: "event at which P = 0.5 (§III-A)",
         min: -100.0,
         max: 100.0,
     },
@@ -85,7 +85,14 @@ impl Vital for GoalProgress {
         (0..distance.len())
             .map(|k| {
                 let now = distance[k]?;
-                let before = distance[k.checked_sub(lag)?]?;
+                let from = k.checked_sub(lag)?;
+                // Across a new goal the distance jumps: the difference would measure the jump, not
+                // the approach, so a lag that spans a goal change is unobserved (and so is every
+                // filter window over it).
+                if ticks.goal[from] != ticks.goal[k] {
+                    return None;
+                }
+                let before = distance[from]?;
                 finite((now - before) / (lag as f64 * ctx.dt_s))
             })
             .collect()

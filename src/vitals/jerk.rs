@@ -1,4 +1,4 @@
-//! Jerk along z, ȧ_z (§IV-B): is the robot being shaken (rough terrain, bumps, near-topples)?
+//! Jerk along z, ȧ_z (§III-B): is the robot being shaken (rough terrain, bumps, near-topples)?
 
 use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
@@ -13,7 +13,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 1.0,
         unit: "s",
-        help: "ā(k) is the mean of linear_acceleration.z over (t_k − window, t_k] (§IV-B: one sample per second)",
+        help: "ā(k) is the mean of linear_acceleration.z over (t_k − window, t_k] (§III-B: one sample per second)",
         min: 0.001,
         max: 60.0,
     },
@@ -23,7 +23,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 0.4,
         unit: "",
-        help: "σ₁: P = 1 − exp(−e²/(2σ₂²)) / (√(2π)·σ₁), clamped to [0, 1] (§IV-B)",
+        help: "σ₁: P = 1 − exp(−e²/(2σ₂²)) / (√(2π)·σ₁), clamped to [0, 1] (§III-B)",
         min: 0.001,
         max: 100.0,
     },
@@ -33,7 +33,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: -0.9,
         unit: "m/s³",
-        help: "σ₂: the width of the Gaussian (only σ₂² matters) (§IV-B)",
+        help: "σ₂: the width of the Gaussian (only σ₂² matters) (§III-B)",
         min: -100.0,
         max: 100.0,
     },

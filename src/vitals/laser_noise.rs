@@ -1,4 +1,4 @@
-//! Laser noise σ_noise (§IV-E): how noisy is the laser scan, drawn as an image, by the fast noise
+//! Laser noise σ_noise (§III-E): how noisy is the laser scan, drawn as an image, by the fast noise
 //! estimator of Immerkær (1996)?
 
 use rayon::prelude::*;
@@ -24,7 +24,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Integer,
         paper: 600.0,
         unit: "px",
-        help: "the scan is drawn into a square image of this side, the robot at its centre (§IV-E)",
+        help: "the scan is drawn into a square image of this side, the robot at its centre (§III-E)",
         min: 3.0,
         max: 10000.0,
     },
@@ -34,7 +34,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 40.0,
         unit: "px/m",
-        help: "image scale (§IV-E); returns beyond the image edge are not drawn",
+        help: "image scale (§III-E); returns beyond the image edge are not drawn",
         min: 0.01,
         max: 10000.0,
     },
@@ -44,7 +44,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 5.0,
         unit: "",
-        help: "sigmoid steepness (§IV-E)",
+        help: "sigmoid steepness (§III-E)",
         min: -100.0,
         max: 100.0,
     },
@@ -54,7 +54,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 1.0,
         unit: "",
-        help: "σ at which P = 0.5 (§IV-E)",
+        help: "σ at which P = 0.5 (§III-E)",
         min: -100.0,
         max: 100.0,
     },

@@ -1,4 +1,4 @@
-//! Localisation drift δ̇_loc (§IV-C): are the raw and the fused odometry drifting apart, as when
+//! Localisation drift δ̇_loc (§III-C): are the raw and the fused odometry drifting apart, as when
 //! the wheels slip?
 
 use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
@@ -14,7 +14,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 0.01,
         unit: "m/s",
-        help: "the event counts the seconds |signal| stays above this (§IV-C)",
+        help: "the event counts the seconds |signal| stays above this (§III-C)",
         min: 0.0,
         max: 10.0,
     },
@@ -24,7 +24,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 0.2,
         unit: "1/s",
-        help: "P = min(gain · e, 1): five seconds of drift is certain suffering (§IV-C)",
+        help: "P = min(gain · e, 1): five seconds of drift is certain suffering (§III-C)",
         min: 0.0,
         max: 100.0,
     },

@@ -1,4 +1,4 @@
-//! Velocity ẋ (§IV-D): is the robot stalled, or running away faster than it can drive?
+//! Velocity ẋ (§III-D): is the robot stalled, or running away faster than it can drive?
 
 use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
 use crate::inputs::{Input, Ticks};
@@ -13,7 +13,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 0.01,
         unit: "m/s",
-        help: "the event counts the seconds the speed stays at or below this, or at or above robot.max_speed (§IV-D)",
+        help: "the event counts the seconds the speed stays at or below this, or at or above robot.max_speed (§III-D)",
         min: 0.0,
         max: 10.0,
     },
@@ -23,7 +23,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 1.5,
         unit: "1/s",
-        help: "sigmoid steepness (§IV-D)",
+        help: "sigmoid steepness (§III-D)",
         min: -100.0,
         max: 100.0,
     },
@@ -33,7 +33,7 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 2.5,
         unit: "s",
-        help: "seconds stalled at which P = 0.5 (§IV-D)",
+        help: "seconds stalled at which P = 0.5 (§III-D)",
         min: -1000.0,
         max: 1000.0,
     },

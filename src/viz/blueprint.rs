@@ -16,6 +16,7 @@ pub fn default_blueprint() -> Blueprint {
         "+ health/health",
         "+ health/health_previous",
         "+ health/alarm",
+        "+ health/alarm_p_above",
         "+ health/adverse_markers",
         "+ health/p_suffering",
     ]);

@@ -208,12 +208,18 @@ fn event_series(analysis: &Analysis) -> Result<Vec<Series>, VizError> {
     let mut out = Vec::new();
     let span: Vec<Option<f64>> = (0..n).map(|k| (k == 0 || k + 1 == n).then_some(alarm)).collect();
     out.push(scalar_series(analysis, "health/alarm", &span)?);
+    // The second rule's level, on the same plot as P(suffering) and the health.
+    let limit = analysis.profile().health.alarm_p_above;
+    let span_p: Vec<Option<f64>> = (0..n).map(|k| limit.filter(|_| k == 0 || k + 1 == n)).collect();
+    out.push(scalar_series(analysis, "health/alarm_p_above", &span_p)?);
     let events = analysis.adverse_events();
     let marker_values: Vec<Option<f64>> = {
         let mut v = vec![None; n];
         for e in events {
+            // A suffering alarm can start where the health is high; the marker sits on it then.
+            let at = Some(e.lowest_health).filter(|h| h.is_finite());
             if let Some(slot) = v.get_mut(e.start_tick) {
-                *slot = Some(e.lowest_health);
+                *slot = at.or(analysis.health().get(e.start_tick).copied().flatten());
             }
         }
         v
@@ -224,11 +230,12 @@ fn event_series(analysis: &Analysis) -> Result<Vec<Series>, VizError> {
         .iter()
         .map(|e| {
             format!(
-                "adverse event {:.1} s – {:.1} s, lowest health {:.3}, dominant vital {}",
+                "adverse event {:.1} s – {:.1} s, lowest health {:.3}, dominant vital {}, alarm {}",
                 e.start_s,
                 e.end_s,
                 e.lowest_health,
-                e.dominant_vital.as_deref().unwrap_or("—")
+                e.dominant_vital.as_deref().unwrap_or("—"),
+                e.rules_text()
             )
         })
         .collect();
@@ -305,6 +312,7 @@ pub fn static_chunks(analysis: &Analysis, info: &RecordingInfo) -> Result<Vec<Ch
     out.push(static_chunk("health/health", &style("health H", [255, 255, 255], 2.5))?);
     out.push(static_chunk("health/p_suffering", &style("P(suffering)", [255, 120, 80], 1.5))?);
     out.push(static_chunk("health/alarm", &style("alarm level", [220, 40, 40], 1.0))?);
+    out.push(static_chunk("health/alarm_p_above", &style("P(suffering) alarm level", [255, 120, 80], 1.0))?);
     out.push(static_chunk(
         "health/adverse_markers",
         &rerun::SeriesPoints::new()
