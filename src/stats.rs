@@ -6,9 +6,11 @@
 //! that the two are independent, is exact for small samples (every permutation of one sample's
 //! ranks is enumerated, so ties are handled exactly too) and otherwise from the t-distribution
 //! approximation t = ρ·√((n−2)/(1−ρ²)) with n−2 degrees of freedom, which is what scipy reports
-//! for every n.
+//! for every n. The t distribution is `statrs`'s; the permutation count is here, as no crate
+//! offers it.
 
 use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Largest sample for which [`spearman`] enumerates every permutation (9! = 362 880 of them);
 /// beyond it the t approximation is within a few per cent of the exact value anyway.
@@ -118,13 +120,16 @@ pub fn t_test_p(r: f64, n: usize) -> f64 {
     student_t_two_sided(t2.sqrt(), df)
 }
 
-/// P(|T| ≥ |t|) for Student's t with `df` degrees of freedom: I_{df/(df+t²)}(df/2, 1/2).
+/// P(|T| ≥ |t|) for Student's t with `df` degrees of freedom (`statrs`); NaN for a `df` that
+/// is not positive.
 pub fn student_t_two_sided(t: f64, df: f64) -> f64 {
     if !t.is_finite() {
         return if t.is_nan() { f64::NAN } else { 0.0 };
     }
-    let x = df / (df + t * t);
-    regularized_incomplete_beta(x, df / 2.0, 0.5).clamp(0.0, 1.0)
+    match StudentsT::new(0.0, 1.0, df) {
+        Ok(dist) => (2.0 * dist.sf(t.abs())).clamp(0.0, 1.0),
+        Err(_) => f64::NAN,
+    }
 }
 
 /// The exact two-sided permutation p-value: the share of the n! pairings of the ranks whose
@@ -168,82 +173,6 @@ fn exact_p(rx: &[f64], ry: &[f64], rho: f64) -> f64 {
         }
     }
     hits as f64 / total as f64
-}
-
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, nine terms; relative error about 1e-15).
-pub fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection keeps the series in its accurate range.
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// The regularised incomplete beta function I_x(a, b), by its continued fraction (modified
-/// Lentz), using the symmetry I_x(a, b) = 1 − I_{1−x}(b, a) where that converges faster.
-pub fn regularized_incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
-    if !(a > 0.0 && b > 0.0) || x.is_nan() {
-        return f64::NAN;
-    }
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    let front = ln_front.exp();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_continued_fraction(x, a, b) / a
-    } else {
-        1.0 - front * beta_continued_fraction(1.0 - x, b, a) / b
-    }
-}
-
-fn beta_continued_fraction(x: f64, a: f64, b: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    const EPS: f64 = 1e-15;
-    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
-    let nonzero = |v: f64| if v.abs() < TINY { TINY } else { v };
-    let mut c = 1.0;
-    let mut d = 1.0 / nonzero(1.0 - qab * x / qap);
-    let mut h = d;
-    // One step of the modified Lentz recurrence for the coefficient `aa`; returns the factor.
-    let mut step = |aa: f64| {
-        d = 1.0 / nonzero(1.0 + aa * d);
-        c = nonzero(1.0 + aa / c);
-        d * c
-    };
-    for m in 1..=300 {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        h *= step(m * (b - m) * x / ((qam + m2) * (a + m2)));
-        let del = step(-(a + m) * (qab + m) * x / ((a + m2) * (qap + m2)));
-        h *= del;
-        if (del - 1.0).abs() < EPS {
-            break;
-        }
-    }
-    h
 }
 
 /// The `q`-quantile (0–1) of `sorted` (ascending), interpolating linearly between order
@@ -318,6 +247,8 @@ mod tests {
 
     #[test]
     fn ln_gamma_matches_factorials_and_the_half() {
+        // The log-gamma under statrs' incomplete beta, which the t p-value rests on.
+        use statrs::function::gamma::ln_gamma;
         assert!(close(ln_gamma(1.0), 0.0, 1e-14));
         assert!(close(ln_gamma(5.0), 24f64.ln(), 1e-13));
         assert!(close(ln_gamma(0.5), std::f64::consts::PI.sqrt().ln(), 1e-14));
