@@ -7,10 +7,12 @@
 //! Recordings are analysed in parallel on rayon's pool, one recording per task. A recording
 //! that cannot be read, or whose analysis fails for any reason, is a [`Failure`] naming the
 //! file and the reason, and the others go on.
+//!
+//! This file collects the recordings, analyses them and computes the statistics; the rows are
+//! written as CSV in `csv.rs` and drawn as a PNG in `plot.rs`.
 
 use std::cmp::Ordering;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
@@ -20,6 +22,12 @@ use crate::analysis::{Analysis, analyse_file};
 use crate::profile::Profile;
 use crate::recording::{self, RecordingInfo};
 use crate::stats::{FiveNumbers, PValueMethod, Spearman, spearman};
+
+mod csv;
+mod plot;
+
+pub use csv::{csv_header, save_csv, write_csv};
+pub use plot::{FontError, plot};
 
 /// Why a batch could not start or its output could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +51,14 @@ pub enum BatchError {
         path: PathBuf,
         /// The cause.
         source: std::io::Error,
+    },
+    /// The plot's font could not be loaded.
+    #[error("{}: drawing the plot", path.display())]
+    Font {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: plot::FontError,
     },
     /// The plot could not be drawn or saved.
     #[error("{}: drawing the plot: {reason}", path.display())]
@@ -362,70 +378,6 @@ pub fn natural_cmp(a: &str, b: &str) -> Ordering {
     ca.len().cmp(&cb.len())
 }
 
-fn num(x: Option<f64>, digits: usize) -> String {
-    x.filter(|v| v.is_finite()).map(|v| format!("{v:.digits$}")).unwrap_or_default()
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_owned() }
-}
-
-/// The CSV header: the row fields, then `<vital>.mean_p` per vital in registry order.
-pub fn csv_header() -> Vec<String> {
-    let mut h: Vec<String> = [
-        "file",
-        "label",
-        "reached",
-        "t_comp_s",
-        "average_health",
-        "lowest_health",
-        "adverse_events",
-        "adverse_seconds",
-        "ticks",
-        "duration_s",
-        "warnings",
-    ]
-    .map(String::from)
-    .to_vec();
-    h.extend(crate::vitals::REGISTRY.iter().map(|v| format!("{}.mean_p", v.id())));
-    h
-}
-
-/// Writes the rows as CSV; an empty cell is a value that does not exist (no T_comp, an
-/// unobserved vital).
-pub fn write_csv(rows: &[Row], out: &mut dyn std::io::Write) -> std::io::Result<()> {
-    writeln!(out, "{}", csv_header().join(","))?;
-    for r in rows {
-        let mut cells = vec![
-            csv_field(&r.file.display().to_string()),
-            csv_field(&r.label),
-            r.reached.to_string(),
-            num(r.t_comp_s, 3),
-            num(r.average_health, 6),
-            num(r.lowest_health, 6),
-            r.adverse_events.to_string(),
-            format!("{:.3}", r.adverse_seconds),
-            r.ticks.to_string(),
-            format!("{:.3}", r.duration_s),
-            r.warnings.to_string(),
-        ];
-        for v in crate::vitals::REGISTRY {
-            let p = r.mean_p.iter().find(|(id, _)| id == v.id()).and_then(|(_, p)| *p);
-            cells.push(num(p, 6));
-        }
-        writeln!(out, "{}", cells.join(","))?;
-    }
-    Ok(())
-}
-
-/// Writes the rows to the CSV file `path`.
-pub fn save_csv(rows: &[Row], path: &Path) -> Result<(), BatchError> {
-    let err = |source| BatchError::Io { path: path.to_owned(), source };
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
-    write_csv(rows, &mut f).map_err(err)?;
-    f.flush().map_err(err)
-}
-
 fn five(f: &Option<FiveNumbers>, digits: usize) -> String {
     match f {
         Some(f) => format!("{:.d$} (IQR {:.d$} – {:.d$}, {:.d$})", f.median, f.q1, f.q3, f.iqr(), d = digits),
@@ -493,182 +445,6 @@ pub fn summary_text(result: &BatchResult, stats: &ExperimentStats, profile_sourc
     out
 }
 
-/// The font the plot's text is drawn in: Hack (MIT and Bitstream Vera licences, see
-/// `assets/fonts/Hack-LICENSE.txt`), shipped in the repository so that no system font library
-/// is needed.
-const FONT: &[u8] = include_bytes!("../assets/fonts/Hack-Regular.ttf");
-
-fn register_font() -> Result<(), String> {
-    static ONCE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
-    ONCE.get_or_init(|| {
-        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
-            .map_err(|_| "the shipped font could not be loaded".to_owned())
-    })
-    .clone()
-}
-
-/// Draws the experiment as a PNG at `path`: average health against T_comp, one colour per
-/// label, and box plots per label of the average health and of T_comp.
-pub fn plot(rows: &[Row], stats: &ExperimentStats, path: &Path) -> Result<(), BatchError> {
-    use plotters::prelude::*;
-    let fail = |reason: String| BatchError::Plot { path: path.to_owned(), reason };
-    register_font().map_err(fail)?;
-    let e = |e: &dyn std::fmt::Display| BatchError::Plot { path: path.to_owned(), reason: e.to_string() };
-
-    let labels: Vec<&str> = stats.labels.iter().map(|l| l.label.as_str()).collect();
-    let colour =
-        |label: &str| Palette99::pick(labels.iter().position(|l| *l == label).unwrap_or(0)).to_rgba();
-    let display = |l: &str| if l.is_empty() { "(none)".to_owned() } else { l.to_owned() };
-
-    let root = BitMapBackend::new(path, (1500, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let (title, body) = root.split_vertically(40);
-    let rho = match &stats.spearman {
-        Some(s) => {
-            format!("Spearman ρ(average health, T_comp) = {:.3}, p = {:.2e}, n = {}", s.rho, s.p_value, s.n)
-        }
-        None => format!("Spearman ρ undefined ({} reached runs)", stats.reached_runs),
-    };
-    title.draw(&Text::new(rho, (20, 10), ("sans-serif", 20).into_font().color(&BLACK))).map_err(|x| e(&x))?;
-    let panels = body.split_evenly((1, 3));
-
-    // The ranges, padded so that no point sits on the frame.
-    let pad = |lo: f64, hi: f64| {
-        if !(lo.is_finite() && hi.is_finite()) {
-            return (0.0, 1.0);
-        }
-        let span = (hi - lo).abs().max(1e-6);
-        (lo - 0.08 * span, hi + 0.08 * span)
-    };
-    let pairs: Vec<(&Row, f64, f64)> =
-        rows.iter().filter(|r| r.reached).filter_map(|r| Some((r, r.t_comp_s?, r.average_health?))).collect();
-    let health_all: Vec<f64> =
-        rows.iter().filter_map(|r| r.average_health).filter(|v| v.is_finite()).collect();
-    let t_all: Vec<f64> = pairs.iter().map(|p| p.1).collect();
-    let (h0, h1) = pad(
-        health_all.iter().copied().fold(f64::INFINITY, f64::min),
-        health_all.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let (t0, t1) = pad(
-        t_all.iter().copied().fold(f64::INFINITY, f64::min),
-        t_all.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-
-    {
-        let mut chart = ChartBuilder::on(&panels[0])
-            .caption("average health vs T_comp (reached runs)", ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, h0..h1)
-            .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_desc("T_comp (s)")
-            .y_desc("average health")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|x| e(&x))?;
-        for label in &labels {
-            let c = colour(label);
-            let pts: Vec<(f64, f64)> =
-                pairs.iter().filter(|p| p.0.label == *label).map(|p| (p.1, p.2)).collect();
-            chart
-                .draw_series(pts.iter().map(|p| Circle::new(*p, 5, c.filled())))
-                .map_err(|x| e(&x))?
-                .label(display(label))
-                .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
-        }
-        chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(&x))?;
-    }
-
-    // Boxes drawn by hand rather than with plotters' `Boxplot`, whose whiskers go to the
-    // 1.5·IQR fences even where no run lies: here they end at the extreme runs, with every run
-    // drawn as a dot over its box.
-    let n = labels.len().max(1);
-    let boxes = |area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
-                 caption: &str,
-                 y_desc: &str,
-                 lo: f64,
-                 hi: f64,
-                 pick: &dyn Fn(&LabelStats) -> Vec<f64>|
-     -> Result<(), BatchError> {
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)
-            .map_err(|x| e(&x))?;
-        let names: Vec<String> = labels.iter().map(|l| display(l)).collect();
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .y_desc(y_desc)
-            .label_style(("sans-serif", 13))
-            .x_labels(n)
-            .x_label_formatter(&|v| {
-                let i = v.round();
-                if (v - i).abs() < 1e-6 && i >= 0.0 {
-                    names.get(i as usize).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
-            .draw()
-            .map_err(|x| e(&x))?;
-        for (i, l) in stats.labels.iter().enumerate() {
-            let values = pick(l);
-            let Some(f) = FiveNumbers::of(&values) else { continue };
-            let c = colour(&l.label);
-            let x = i as f64;
-            let w = 0.3;
-            let style = c.stroke_width(2);
-            chart
-                .draw_series([
-                    PathElement::new(vec![(x, f.min), (x, f.q1)], style),
-                    PathElement::new(vec![(x, f.q3), (x, f.max)], style),
-                    PathElement::new(vec![(x - w / 2.0, f.min), (x + w / 2.0, f.min)], style),
-                    PathElement::new(vec![(x - w / 2.0, f.max), (x + w / 2.0, f.max)], style),
-                    PathElement::new(vec![(x - w, f.median), (x + w, f.median)], c.stroke_width(3)),
-                ])
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(std::iter::once(Rectangle::new([(x - w, f.q1), (x + w, f.q3)], style)))
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(values.iter().map(|v| Circle::new((x, *v), 3, BLACK.mix(0.6).filled())))
-                .map_err(|x| e(&x))?;
-        }
-        Ok(())
-    };
-    let health_of = |l: &LabelStats| -> Vec<f64> {
-        rows.iter()
-            .filter(|r| r.label == l.label)
-            .filter_map(|r| r.average_health)
-            .filter(|v| v.is_finite())
-            .collect()
-    };
-    let t_of = |l: &LabelStats| -> Vec<f64> {
-        rows.iter()
-            .filter(|r| r.label == l.label && r.reached)
-            .filter_map(|r| r.t_comp_s)
-            .filter(|v| v.is_finite())
-            .collect()
-    };
-    boxes(&panels[1], "average health per label", "average health", h0, h1, &health_of)?;
-    boxes(&panels[2], "T_comp per label (reached runs)", "T_comp (s)", t0, t1, &t_of)?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -685,11 +461,5 @@ mod tests {
         let mut v = vec!["stuck_10s", "stuck_5s", "stuck_0s", "noise_0.30m", "noise_0.05m"];
         v.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(v, ["noise_0.05m", "noise_0.30m", "stuck_0s", "stuck_5s", "stuck_10s"]);
-    }
-
-    #[test]
-    fn csv_fields_with_commas_are_quoted() {
-        assert_eq!(csv_field("a,b"), "\"a,b\"");
-        assert_eq!(csv_field("plain"), "plain");
     }
 }
