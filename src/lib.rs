@@ -22,6 +22,8 @@
 //!   T_comp, a plot); [`fit`] fits a profile to a new robot from its own recordings; [`stats`]
 //!   holds the statistics they share.
 //! - [`sim`] is a small kinematic simulator that writes real ROS 2 MCAP recordings.
+//! - `testkit` (feature `testkit`, and in this crate's unit tests) writes the small recordings
+//!   the tests and fuzz seeds read: messages in either encoding, MCAP, ROS 1 bags.
 //! - `viz` (feature `viz`) sends an analysis to Rerun; `app` (feature `gui`) is the tuning
 //!   window: the Rerun viewer with a side panel that retunes the profile live.
 //! - [`cli`] is the command line; `main.rs` only calls it.
@@ -41,6 +43,8 @@ pub mod report;
 pub mod sampling;
 pub mod sim;
 pub mod stats;
+#[cfg(any(test, feature = "testkit"))]
+pub mod testkit;
 pub mod vitals;
 #[cfg(feature = "viz")]
 pub mod viz;

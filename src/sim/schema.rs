@@ -3,8 +3,8 @@
 //! line, so that a reader (`ros2 bag`, Foxglove, Rerun) can decode the CDR without the
 //! message packages installed.
 
-/// Every type the simulator writes or depends on, with its fields (default values included
-/// where ROS defines them), in `ros2msg` syntax with fully qualified type names.
+/// Every type the simulator (and the test kit) writes or depends on, with its fields (default
+/// values included where ROS defines them), in `ros2msg` syntax with fully qualified type names.
 const DEFINITIONS: &[(&str, &str)] = &[
     ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n"),
     ("std_msgs/Header", "builtin_interfaces/Time stamp\nstring frame_id\n"),
@@ -16,6 +16,11 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ("geometry_msgs/Twist", "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"),
     ("geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist twist\nfloat64[36] covariance\n"),
     ("geometry_msgs/PoseStamped", "std_msgs/Header header\ngeometry_msgs/Pose pose\n"),
+    // Not written by the simulator: the test kit's goals and AMCL poses (src/testkit).
+    (
+        "geometry_msgs/PoseWithCovarianceStamped",
+        "std_msgs/Header header\ngeometry_msgs/PoseWithCovariance pose\n",
+    ),
     (
         "nav_msgs/Odometry",
         "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n\

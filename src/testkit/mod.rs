@@ -1,0 +1,76 @@
+//! What the tests and the fuzz seeds write recordings with: the messages
+//! ([`messages`]: a header, an odometry, an IMU reading, a scan, a pose, in either encoding),
+//! and the two containers ([`mcap`]: an MCAP file of any messages; [`bag`]: a ROS 1 bag, with
+//! every chunk compression and with or without its index). Every writer takes the same
+//! [`Message`], so one drive can be written in every container and spelling the readers take.
+//!
+//! Compiled for this crate's own unit tests and, with the `testkit` feature, for the
+//! integration tests (through the self dev-dependency in Cargo.toml) and the fuzz crate. Not
+//! part of the tool: it writes what a test asks for, not what a robot would record. The
+//! simulator (`sim`) writes real recordings with its own streaming writer; this kit stamps its
+//! ROS 2 headers and takes its schemas from the simulator, so that both agree.
+
+pub mod bag;
+pub mod mcap;
+pub mod messages;
+
+/// One encoded message, ready for any container.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Message {
+    /// The topic, as the recording spells it.
+    pub topic: String,
+    /// The type name, in the spelling of the payload's encoding.
+    pub type_name: String,
+    /// Log time, nanoseconds since the epoch.
+    pub t_ns: u64,
+    /// The payload.
+    pub data: Vec<u8>,
+}
+
+impl Message {
+    /// A message on `topic` of `type_name` logged at `t_ns`.
+    pub fn new(topic: impl Into<String>, type_name: impl Into<String>, t_ns: u64, data: Vec<u8>) -> Self {
+        Self { topic: topic.into(), type_name: type_name.into(), t_ns, data }
+    }
+}
+
+/// The topics of `messages`, each once, in the order of their first message: the order in
+/// which every writer of the kit gives them their channel or connection.
+pub fn topics(messages: &[Message]) -> Vec<&Message> {
+    let mut out: Vec<&Message> = Vec::new();
+    for m in messages {
+        if !out.iter().any(|t| t.topic == m.topic) {
+            out.push(m);
+        }
+    }
+    out
+}
+
+/// What a writer puts where a recording holds a type's definition (the readers parse none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Schema {
+    /// This text for every type; a bag's connections then carry [`bag::PLACEHOLDER_MD5`].
+    Placeholder(&'static str),
+    /// Each type's own definition ([`messages::definition`]) and, in a bag, its MD5 sum
+    /// ([`messages::md5sum`]), as `rosbag record` and `ros2 bag record` write them.
+    Real,
+}
+
+impl Schema {
+    /// The definition of the type `type_name` (either spelling).
+    pub fn definition(self, type_name: &str) -> String {
+        match (self, crate::recording::RosType::from_name(type_name)) {
+            (Self::Real, Some(ty)) => messages::definition(ty),
+            (Self::Placeholder(text), _) => text.to_owned(),
+            (Self::Real, None) => String::new(),
+        }
+    }
+
+    /// The ROS 1 MD5 sum of the type `type_name`.
+    pub fn md5sum(self, type_name: &str) -> &'static str {
+        match (self, crate::recording::RosType::from_name(type_name)) {
+            (Self::Real, Some(ty)) => messages::md5sum(ty),
+            _ => bag::PLACEHOLDER_MD5,
+        }
+    }
+}
