@@ -1,27 +1,28 @@
 //! One drive, written by the test in every container and spelling the readers take, must read
 //! as the same recording: single MCAP files (zstd and lz4 chunked, unchunked), a rosbag2
 //! directory split into two MCAP files, an MCAP with ROS 1 payloads, a ROS 1 bag (written
-//! here by a minimal bag 2.0 writer), topic names without the leading slash and ROS 1 type
+//! by the test kit's bag 2.0 writer, laid out as `rosbag record` does), topic names without the leading slash and ROS 1 type
 //! spellings in a CDR MCAP, and a goal published as `geometry_msgs/PoseWithCovarianceStamped`.
+//! The writers and message builders are the crate's test kit (`robot_vitals::testkit`).
 //!
 //! Each gives the same analysis as the zstd MCAP (ticks, every vital's signal, event and P,
 //! the health) through [`analyse_file`] with the Husky profile, and the binary's `inspect`
 //! and `analyze` exit 0 on each, `inspect` naming every topic, its type and the role it fills.
 
-use std::collections::BTreeMap;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use common::run;
 use robot_vitals::analysis::{Analysis, Observability, analyse_file};
 use robot_vitals::profile::Profile;
-use robot_vitals::recording::messages::{
-    Header1, Header2, Imu, LaserScan, Odometry, PoseStamped, PoseWithCovarianceStamped, Quaternion, Time2,
-    Vector3, encode_cdr, encode_ros1,
-};
-use robot_vitals::recording::{self, Format, RosType};
+use robot_vitals::recording::messages::LaserScan;
+use robot_vitals::recording::{self, Encoding, Format, RosType};
+use robot_vitals::testkit::bag::{ConnectionRecords, Options};
+use robot_vitals::testkit::messages::{self as build, Cdr, Ros1, Wire};
+use robot_vitals::testkit::{self, Message, Schema, bag};
 use robot_vitals::vitals::REGISTRY;
-use serde::Serialize;
 
 // ---- the drive ----
 
@@ -160,137 +161,29 @@ fn drive() -> Vec<Sample> {
     out
 }
 
-// ---- encoding, through the library's encoders ----
-
-/// A wire format: its header type and its encoder.
-trait Wire {
-    type H: Serialize + Default;
-    fn header(t_ns: u64, seq: u32) -> Self::H;
-    fn encode<T: Serialize>(message: &T) -> Vec<u8>;
-}
-
-struct Cdr;
-struct Ros1;
-
-impl Wire for Cdr {
-    type H = Header2;
-    fn header(t_ns: u64, _seq: u32) -> Header2 {
-        Header2 {
-            stamp: Time2 { sec: (t_ns / 1_000_000_000) as i32, nanosec: (t_ns % 1_000_000_000) as u32 },
-            frame_id: "odom".into(),
-        }
-    }
-    fn encode<T: Serialize>(message: &T) -> Vec<u8> {
-        encode_cdr(message)
-    }
-}
-
-impl Wire for Ros1 {
-    type H = Header1;
-    fn header(t_ns: u64, seq: u32) -> Header1 {
-        Header1 {
-            seq,
-            secs: (t_ns / 1_000_000_000) as u32,
-            nsecs: (t_ns % 1_000_000_000) as u32,
-            frame_id: "odom".into(),
-        }
-    }
-    fn encode<T: Serialize>(message: &T) -> Vec<u8> {
-        encode_ros1(message)
-    }
-}
+// ---- encoding, through the test kit's builders ----
 
 fn payload<W: Wire>(s: &Sample, seq: u32, goal_with_covariance: bool) -> Vec<u8> {
     let header = W::header(s.t_ns, seq);
     match (&s.body, s.role) {
         (&Body::Pose { x, y, yaw }, Role::Ekf | Role::Raw) => {
-            let mut m = Odometry { header, child_frame_id: "base_link".into(), ..Default::default() };
-            m.pose.pose.position = Vector3 { x, y, z: 0.0 };
-            m.pose.pose.orientation = Quaternion::from_yaw(yaw);
+            let mut m = build::odometry(header, x, y, yaw);
             m.twist.twist.linear.x = SPEED;
             W::encode(&m)
         }
         (&Body::Pose { x, y, yaw }, Role::Goal) if goal_with_covariance => {
-            let mut m = PoseWithCovarianceStamped { header, ..Default::default() };
-            m.pose.pose.position = Vector3 { x, y, z: 0.0 };
-            m.pose.pose.orientation = Quaternion::from_yaw(yaw);
+            let mut m = build::pose_with_covariance(header, x, y, yaw);
             m.pose.covariance[0][0] = 0.25;
             m.pose.covariance[1][1] = 0.25;
             W::encode(&m)
         }
-        (&Body::Pose { x, y, yaw }, Role::Goal) => {
-            let mut m = PoseStamped { header, ..Default::default() };
-            m.pose.position = Vector3 { x, y, z: 0.0 };
-            m.pose.orientation = Quaternion::from_yaw(yaw);
-            W::encode(&m)
-        }
-        (&Body::AccelZ(z), _) => {
-            let mut m = Imu { header, ..Default::default() };
-            m.orientation = Quaternion::from_yaw(0.0);
-            m.linear_acceleration.z = z;
-            W::encode(&m)
-        }
+        (&Body::Pose { x, y, yaw }, Role::Goal) => W::encode(&build::pose_stamped(header, x, y, yaw)),
+        (&Body::AccelZ(z), _) => W::encode(&build::imu(header, z)),
         (Body::Ranges(ranges), _) => {
-            let n = ranges.len() as f32;
-            let m = LaserScan {
-                header,
-                angle_min: -2.356,
-                angle_max: 2.356,
-                angle_increment: 4.712 / n,
-                scan_time: 0.2,
-                range_min: 0.05,
-                range_max: 20.0,
-                ranges: ranges.clone(),
-                ..Default::default()
-            };
-            W::encode(&m)
+            W::encode(&LaserScan { scan_time: 0.2, ..build::scan(header, 2.356, ranges.clone()) })
         }
         (body, role) => panic!("{role:?} cannot carry {body:?}"),
     }
-}
-
-/// A short message definition for a schema or a bag connection (the readers do not parse it).
-fn definition(ty: RosType) -> &'static str {
-    match ty {
-        RosType::Odometry => {
-            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n\
-             geometry_msgs/TwistWithCovariance twist\n"
-        }
-        RosType::Imu => {
-            "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n\
-             geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n\
-             geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n"
-        }
-        RosType::LaserScan => {
-            "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\n\
-             float32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\n\
-             float32[] ranges\nfloat32[] intensities\n"
-        }
-        RosType::PoseStamped => "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
-        RosType::PoseWithCovarianceStamped => {
-            "std_msgs/Header header\ngeometry_msgs/PoseWithCovariance pose\n"
-        }
-    }
-}
-
-/// The ROS 1 MD5 sum of a type's definition, as a bag's connection records carry it.
-fn md5sum(ty: RosType) -> &'static str {
-    match ty {
-        RosType::Odometry => "cd5e73d190d741a2f92e81eda573aca7",
-        RosType::Imu => "6a62c6daae103f4ff57a132d6f95cec2",
-        RosType::LaserScan => "90c7ef2dc6895d81024acba2ac42f369",
-        RosType::PoseStamped => "d3812c3cbc69362b77dc0b19b345f8f5",
-        RosType::PoseWithCovarianceStamped => "953b798c0f514ff060a53a3498ce6246",
-    }
-}
-
-/// One encoded message, ready for any container.
-struct Encoded {
-    topic: String,
-    type_name: String,
-    ros_type: RosType,
-    t_ns: u64,
-    data: Vec<u8>,
 }
 
 // ---- the variants ----
@@ -366,7 +259,7 @@ impl Variant {
         if self.ros1 { "ros1" } else { "cdr" }
     }
 
-    fn encode(&self, samples: &[Sample]) -> Vec<Encoded> {
+    fn encode(&self, samples: &[Sample]) -> Vec<Message> {
         let mut seq: BTreeMap<&str, u32> = BTreeMap::new();
         samples
             .iter()
@@ -378,13 +271,7 @@ impl Variant {
                 } else {
                     payload::<Cdr>(s, *n, self.goal_with_covariance)
                 };
-                Encoded {
-                    topic: self.topic(s.role),
-                    type_name: self.type_name(s.role),
-                    ros_type: s.role.ros_type(self.goal_with_covariance),
-                    t_ns: s.t_ns,
-                    data,
-                }
+                Message::new(self.topic(s.role), self.type_name(s.role), s.t_ns, data)
             })
             .collect()
     }
@@ -404,49 +291,23 @@ impl Variant {
             Container::Rosbag2Split => write_rosbag2(&path, &messages, self.ros1),
             Container::Bag => {
                 assert!(self.ros1, "a bag holds ROS 1 payloads");
-                std::fs::write(&path, bag(&messages, 200)).expect("write bag");
+                std::fs::write(&path, write_bag(&messages)).expect("write bag");
             }
         }
         path
     }
 }
 
-// ---- MCAP and rosbag2 ----
+// ---- MCAP, rosbag2 and bag ----
 
-fn write_mcap(path: &Path, messages: &[Encoded], options: mcap::WriteOptions, ros1: bool) {
-    let file = std::fs::File::create(path).expect("create mcap");
-    let mut writer = options.create(BufWriter::new(file)).expect("mcap writer");
-    let mut channels: BTreeMap<&str, u16> = BTreeMap::new();
-    for (i, m) in messages.iter().enumerate() {
-        let channel = match channels.get(m.topic.as_str()) {
-            Some(c) => *c,
-            None => {
-                let (schema_encoding, message_encoding) =
-                    if ros1 { ("ros1msg", "ros1") } else { ("ros2msg", "cdr") };
-                let schema = writer
-                    .add_schema(&m.type_name, schema_encoding, definition(m.ros_type).as_bytes())
-                    .expect("schema");
-                let c = writer
-                    .add_channel(schema, &m.topic, message_encoding, &BTreeMap::new())
-                    .expect("channel");
-                channels.insert(&m.topic, c);
-                c
-            }
-        };
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: i as u32,
-            log_time: m.t_ns,
-            publish_time: m.t_ns,
-        };
-        writer.write_to_known_channel(&header, &m.data).expect("write message");
-    }
-    writer.finish().expect("finish mcap");
+fn write_mcap(path: &Path, messages: &[Message], options: mcap::WriteOptions, ros1: bool) {
+    let encoding = if ros1 { Encoding::Ros1 } else { Encoding::Cdr };
+    testkit::mcap::write_file(path, options, encoding, Schema::Real, messages).expect("write mcap");
 }
 
 /// A rosbag2 directory: the first half of the drive (by time) in `<name>_0.mcap`, the rest in
 /// `<name>_1.mcap`, and a metadata.yaml as `ros2 bag record` writes it, listing both.
-fn write_rosbag2(dir: &Path, messages: &[Encoded], ros1: bool) {
+fn write_rosbag2(dir: &Path, messages: &[Message], ros1: bool) {
     std::fs::create_dir_all(dir).expect("create rosbag2 directory");
     let name = dir.file_name().expect("name").to_string_lossy().into_owned();
     let (start, end) = (messages[0].t_ns, messages[messages.len() - 1].t_ns);
@@ -495,166 +356,12 @@ fn write_rosbag2(dir: &Path, messages: &[Encoded], ros1: bool) {
     std::fs::write(dir.join("metadata.yaml"), yaml).expect("write metadata.yaml");
 }
 
-// ---- a minimal ROS 1 bag (format 2.0) writer ----
-
-mod rosbag1 {
-    pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-    pub const MESSAGE_DATA: u8 = 0x02;
-    pub const BAG_HEADER: u8 = 0x03;
-    pub const INDEX_DATA: u8 = 0x04;
-    pub const CHUNK: u8 = 0x05;
-    pub const CHUNK_INFO: u8 = 0x06;
-    pub const CONNECTION: u8 = 0x07;
-
-    /// A record header (or a connection record's data): `name=value` fields, each length-prefixed.
-    pub fn fields(fields: &[(&str, &[u8])]) -> Vec<u8> {
-        let mut out = Vec::new();
-        for (name, value) in fields {
-            out.extend_from_slice(&((name.len() + 1 + value.len()) as u32).to_le_bytes());
-            out.extend_from_slice(name.as_bytes());
-            out.push(b'=');
-            out.extend_from_slice(value);
-        }
-        out
-    }
-
-    /// A record: header length, header, data length, data.
-    pub fn record(header: &[(&str, &[u8])], data: &[u8]) -> Vec<u8> {
-        let h = fields(header);
-        let mut out = Vec::with_capacity(8 + h.len() + data.len());
-        out.extend_from_slice(&(h.len() as u32).to_le_bytes());
-        out.extend_from_slice(&h);
-        out.extend_from_slice(&(data.len() as u32).to_le_bytes());
-        out.extend_from_slice(data);
-        out
-    }
-
-    /// A ROS time: seconds and nanoseconds, each u32 little endian.
-    pub fn time(ns: u64) -> [u8; 8] {
-        let mut b = [0u8; 8];
-        b[..4].copy_from_slice(&((ns / 1_000_000_000) as u32).to_le_bytes());
-        b[4..].copy_from_slice(&((ns % 1_000_000_000) as u32).to_le_bytes());
-        b
-    }
-}
-
-/// What a chunk info record says of a chunk.
-struct ChunkInfo {
-    /// Offset of the chunk record in the file.
-    pos: u64,
-    start_ns: u64,
-    end_ns: u64,
-    /// (connection, message count) per connection in the chunk.
-    counts: Vec<(u32, u32)>,
-}
-
-/// A closed ROS 1 bag of `messages` (in time order), `per_chunk` messages to an uncompressed
-/// chunk, as `rosbag record` lays it out: the bag header record padded to 4096 bytes; per
-/// chunk the chunk record (holding each connection's record before its first message, then
-/// the message data records) followed by one index data record per connection in it; then
-/// the index section at `index_pos`: every connection record and one chunk info per chunk.
-fn bag(messages: &[Encoded], per_chunk: usize) -> Vec<u8> {
-    use rosbag1::*;
-    // Connection id per topic, in order of first message.
-    let mut connections: Vec<(&Encoded, Vec<u8>)> = Vec::new();
-    for m in messages {
-        if !connections.iter().any(|(c, _)| c.topic == m.topic) {
-            let id = connections.len() as u32;
-            let data = fields(&[
-                ("topic", m.topic.as_bytes()),
-                ("type", m.type_name.as_bytes()),
-                ("md5sum", md5sum(m.ros_type).as_bytes()),
-                ("message_definition", definition(m.ros_type).as_bytes()),
-            ]);
-            let record = record(
-                &[("op", &[CONNECTION]), ("conn", &id.to_le_bytes()), ("topic", m.topic.as_bytes())],
-                &data,
-            );
-            connections.push((m, record));
-        }
-    }
-    let conn_of = |m: &Encoded| connections.iter().position(|(c, _)| c.topic == m.topic).unwrap() as u32;
-
-    let start = MAGIC.len() + 4096;
-    let mut body = Vec::new();
-    let mut written = vec![false; connections.len()];
-    let mut infos: Vec<ChunkInfo> = Vec::new();
-    for group in messages.chunks(per_chunk) {
-        let mut inner = Vec::new();
-        let mut index: BTreeMap<u32, Vec<u8>> = BTreeMap::new();
-        for m in group {
-            let conn = conn_of(m);
-            if !written[conn as usize] {
-                written[conn as usize] = true;
-                inner.extend_from_slice(&connections[conn as usize].1);
-            }
-            let entry = index.entry(conn).or_default();
-            entry.extend_from_slice(&time(m.t_ns));
-            entry.extend_from_slice(&(inner.len() as u32).to_le_bytes());
-            inner.extend(record(
-                &[("op", &[MESSAGE_DATA]), ("conn", &conn.to_le_bytes()), ("time", &time(m.t_ns))],
-                &m.data,
-            ));
-        }
-        let chunk_pos = (start + body.len()) as u64;
-        body.extend(record(
-            &[("op", &[CHUNK]), ("compression", b"none"), ("size", &(inner.len() as u32).to_le_bytes())],
-            &inner,
-        ));
-        let mut counts = Vec::new();
-        for (conn, entries) in &index {
-            let count = (entries.len() / 12) as u32;
-            body.extend(record(
-                &[
-                    ("op", &[INDEX_DATA]),
-                    ("ver", &1u32.to_le_bytes()),
-                    ("conn", &conn.to_le_bytes()),
-                    ("count", &count.to_le_bytes()),
-                ],
-                entries,
-            ));
-            counts.push((*conn, count));
-        }
-        let t0 = group.iter().map(|m| m.t_ns).min().unwrap();
-        let t1 = group.iter().map(|m| m.t_ns).max().unwrap();
-        infos.push(ChunkInfo { pos: chunk_pos, start_ns: t0, end_ns: t1, counts });
-    }
-    let index_pos = (start + body.len()) as u64;
-
-    let header = fields(&[
-        ("op", &[BAG_HEADER]),
-        ("index_pos", &index_pos.to_le_bytes()),
-        ("conn_count", &(connections.len() as u32).to_le_bytes()),
-        ("chunk_count", &(infos.len() as u32).to_le_bytes()),
-    ]);
-    let mut out = MAGIC.to_vec();
-    out.extend_from_slice(&(header.len() as u32).to_le_bytes());
-    out.extend_from_slice(&header);
-    let pad = 4096 - 8 - header.len();
-    out.extend_from_slice(&(pad as u32).to_le_bytes());
-    out.extend(std::iter::repeat_n(b' ', pad));
-    assert_eq!(out.len(), start);
-    out.extend(body);
-    assert_eq!(out.len() as u64, index_pos);
-    for (_, record) in &connections {
-        out.extend_from_slice(record);
-    }
-    for ChunkInfo { pos, start_ns: t0, end_ns: t1, counts } in &infos {
-        let data: Vec<u8> =
-            counts.iter().flat_map(|(c, n)| [c.to_le_bytes(), n.to_le_bytes()].concat()).collect();
-        out.extend(record(
-            &[
-                ("op", &[CHUNK_INFO]),
-                ("ver", &1u32.to_le_bytes()),
-                ("chunk_pos", &pos.to_le_bytes()),
-                ("start_time", &time(*t0)),
-                ("end_time", &time(*t1)),
-                ("count", &(counts.len() as u32).to_le_bytes()),
-            ],
-            &data,
-        ));
-    }
-    out
+/// A closed ROS 1 bag of `messages` (in time order), 200 messages to an uncompressed chunk,
+/// each connection's record before its first message, as `rosbag record` writes it.
+fn write_bag(messages: &[Message]) -> Vec<u8> {
+    let options =
+        Options { connection_records: ConnectionRecords::BeforeFirstMessage, ..Options::new("none", 200) };
+    bag::write_messages(messages, Schema::Real, &options).expect("write bag")
 }
 
 // ---- helpers ----
@@ -682,17 +389,6 @@ fn expected_count(role: Role) -> u64 {
     }
 }
 
-fn assert_close(a: &[Option<f64>], b: &[Option<f64>], what: &str) {
-    assert_eq!(a.len(), b.len(), "{what}: lengths");
-    for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        match (x, y) {
-            (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9, "{what}[{k}]: {x} vs {y}"),
-            (None, None) => {}
-            _ => panic!("{what}[{k}]: {x:?} vs {y:?}"),
-        }
-    }
-}
-
 /// The values of a series that are defined.
 fn defined(s: &[Option<f64>]) -> Vec<f64> {
     s.iter().flatten().copied().collect()
@@ -701,15 +397,6 @@ fn defined(s: &[Option<f64>]) -> Vec<f64> {
 fn spread(s: &[Option<f64>]) -> f64 {
     let v = defined(s);
     v.iter().copied().fold(f64::NEG_INFINITY, f64::max) - v.iter().copied().fold(f64::INFINITY, f64::min)
-}
-
-fn run(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_robot-vitals")).args(args).output().expect("run the binary");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 // ---- the tests ----
@@ -743,7 +430,7 @@ fn the_bag_writer_writes_what_the_rosbag_crate_reads() {
     let messages = v.encode(&drive());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("check.bag");
-    std::fs::write(&path, bag(&messages, 200)).unwrap();
+    std::fs::write(&path, write_bag(&messages)).unwrap();
     let crate_bag = rosbag::RosBag::new(&path).unwrap();
     let mut topics = BTreeMap::new();
     let mut chunk_infos = 0;
@@ -815,15 +502,7 @@ fn every_variant_gives_the_analysis_of_the_zstd_mcap() {
         assert_eq!(other.len(), first.len(), "{name}: ticks");
         assert_eq!(other.ticks().start_ns, first.ticks().start_ns, "{name}: tick start");
         assert_eq!(other.end(), end, "{name}: end");
-        for (i, vital) in REGISTRY.iter().enumerate() {
-            assert_eq!(other.observability(i), first.observability(i), "{name}: {}", vital.id());
-            let (a, b) = (first.vital(i), other.vital(i));
-            assert_close(a.signal, b.signal, &format!("{name} {}.signal", vital.id()));
-            assert_close(a.event, b.event, &format!("{name} {}.event", vital.id()));
-            assert_close(a.p, b.p, &format!("{name} {}.p", vital.id()));
-        }
-        assert_close(first.p_suffering(), other.p_suffering(), &format!("{name} p_suffering"));
-        assert_close(first.health(), other.health(), &format!("{name} health"));
+        common::assert_same_series(first, other, name, &|_| 1e-9);
     }
 }
 

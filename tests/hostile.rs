@@ -9,8 +9,6 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -19,11 +17,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robot_vitals::analysis::{Analysis, analyse_file};
 use robot_vitals::profile::Profile;
-use robot_vitals::recording::messages::{
-    self, Header1, Header2, Imu, LaserScan, Odometry, PoseStamped, Quaternion, Time2, Vector3, encode_cdr,
-};
+use robot_vitals::recording::messages::{self, LaserScan, encode_cdr};
 use robot_vitals::recording::{Encoding, RecordingInfo, RosType, Warning};
 use robot_vitals::sampling::SamplingError;
+use robot_vitals::testkit::messages::{self as build, Cdr, Ros1, Wire};
+use robot_vitals::testkit::{self, Message, Schema};
 
 // ---- the largest single allocation on this thread, to show that a corrupt length sized none ----
 
@@ -70,50 +68,29 @@ fn husky() -> Profile {
 
 const T0_NS: u64 = 1_700_000_000_000_000_000;
 
-fn header(t_ns: u64) -> Header2 {
-    Header2 {
-        stamp: Time2 { sec: (t_ns / 1_000_000_000) as i32, nanosec: (t_ns % 1_000_000_000) as u32 },
-        frame_id: "odom".into(),
-    }
-}
-
-/// One message: topic, type, log time, CDR payload.
-type Msg = (&'static str, &'static str, u64, Vec<u8>);
+type Msg = Message;
 
 fn odom(topic: &'static str, t_ns: u64, x: f64) -> Msg {
-    let mut m = Odometry { header: header(t_ns), child_frame_id: "base_link".into(), ..Default::default() };
-    m.pose.pose.position = Vector3 { x, y: 0.1 * x, z: 0.0 };
-    m.pose.pose.orientation = Quaternion::from_yaw(0.1);
-    (topic, "nav_msgs/msg/Odometry", t_ns, encode_cdr(&m))
+    Cdr::message(topic, RosType::Odometry, t_ns, &build::odometry(Cdr::header(t_ns, 0), x, 0.1 * x, 0.1))
 }
 
 fn imu(t_ns: u64, z: f64) -> Msg {
-    let mut m = Imu { header: header(t_ns), ..Default::default() };
-    m.linear_acceleration.z = z;
-    ("/imu/data", "sensor_msgs/msg/Imu", t_ns, encode_cdr(&m))
+    Cdr::message("/imu/data", RosType::Imu, t_ns, &build::imu(Cdr::header(t_ns, 0), z))
 }
 
-fn scan_message(t_ns: u64, beams: usize) -> LaserScan<Header2> {
-    LaserScan {
-        header: header(t_ns),
-        angle_min: -1.5,
-        angle_max: 1.5,
-        angle_increment: 3.0 / beams as f32,
-        range_min: 0.1,
-        range_max: 20.0,
-        ranges: (0..beams).map(|i| 2.0 + (i % 7) as f32 * 0.1).collect(),
-        ..Default::default()
-    }
+/// A scan of `beams` ranges over ±1.5 rad, in `W`'s encoding (ROS 1 headers numbered 1).
+fn scan_message<W: Wire>(t_ns: u64, beams: usize) -> LaserScan<W::Header> {
+    let ranges = (0..beams).map(|i| 2.0 + (i % 7) as f32 * 0.1).collect();
+    LaserScan { range_min: 0.1, ..build::scan(W::header(t_ns, 1), 1.5, ranges) }
 }
 
 fn scan(t_ns: u64) -> Msg {
-    ("/front/scan", "sensor_msgs/msg/LaserScan", t_ns, encode_cdr(&scan_message(t_ns, 90)))
+    Cdr::message("/front/scan", RosType::LaserScan, t_ns, &scan_message::<Cdr>(t_ns, 90))
 }
 
 fn goal(t_ns: u64, x: f64, y: f64) -> Msg {
-    let mut m = PoseStamped { header: header(t_ns), ..Default::default() };
-    m.pose.position = Vector3 { x, y, z: 0.0 };
-    ("/move_base_simple/goal", "geometry_msgs/msg/PoseStamped", t_ns, encode_cdr(&m))
+    let m = build::pose_stamped(Cdr::header(t_ns, 0), x, y, 0.0);
+    Cdr::message("/move_base_simple/goal", RosType::PoseStamped, t_ns, &m)
 }
 
 /// Ten seconds of a Husky driving to a goal: fused and raw odometry at 10 Hz, IMU at 20 Hz,
@@ -136,33 +113,10 @@ fn drive() -> Vec<Msg> {
 
 /// Writes `messages` (sorted here) as an indexed MCAP with small chunks.
 fn write_mcap(path: &Path, mut messages: Vec<Msg>, compression: Option<mcap::Compression>) {
-    messages.sort_by_key(|m| m.2);
-    let file = std::fs::File::create(path).expect("create");
-    let mut writer = mcap::WriteOptions::new()
-        .compression(compression)
-        .chunk_size(Some(8 * 1024))
-        .create(BufWriter::new(file))
-        .expect("writer");
-    let mut channels: BTreeMap<&str, u16> = BTreeMap::new();
-    for (i, (topic, ty, t, data)) in messages.iter().enumerate() {
-        let channel = match channels.get(topic) {
-            Some(c) => *c,
-            None => {
-                let schema = writer.add_schema(ty, "ros2msg", b"").expect("schema");
-                let c = writer.add_channel(schema, topic, "cdr", &BTreeMap::new()).expect("channel");
-                channels.insert(topic, c);
-                c
-            }
-        };
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: i as u32,
-            log_time: *t,
-            publish_time: *t,
-        };
-        writer.write_to_known_channel(&header, data).expect("write");
-    }
-    writer.finish().expect("finish");
+    messages.sort_by_key(|m| m.t_ns);
+    let options = mcap::WriteOptions::new().compression(compression).chunk_size(Some(8 * 1024));
+    testkit::mcap::write_file(path, options, Encoding::Cdr, Schema::Placeholder(""), &messages)
+        .expect("write");
 }
 
 fn shared(name: &str) -> Option<PathBuf> {
@@ -336,24 +290,26 @@ fn an_empty_file_a_wrong_magic_and_a_directory_with_no_bag_are_clean_errors() {
     let dir = tempfile::tempdir().unwrap();
     let empty = dir.path().join("empty.mcap");
     std::fs::write(&empty, b"").unwrap();
-    let e = error_text(&empty);
-    assert!(e.contains("empty.mcap") && e.contains("empty file"), "{e}");
+    assert_error_says(&empty, "empty.mcap", "empty file");
 
     let wrong = dir.path().join("wrong.bag");
     std::fs::write(&wrong, b"#ROSBAG V1.2\nthis is no bag of format 2.0").unwrap();
-    let e = error_text(&wrong);
-    assert!(e.contains("wrong.bag") && e.contains("neither"), "{e}");
+    assert_error_says(&wrong, "wrong.bag", "neither");
 
     let no_bag = dir.path().join("no_bag");
     std::fs::create_dir(&no_bag).unwrap();
     std::fs::write(no_bag.join("notes.txt"), b"not a recording").unwrap();
-    let e = error_text(&no_bag);
-    assert!(e.contains("no_bag") && e.contains("no bag"), "{e}");
+    assert_error_says(&no_bag, "no_bag", "no bag");
 
     let bag_header_only = dir.path().join("header_only.bag");
     std::fs::write(&bag_header_only, b"#ROSBAG V2.0\n").unwrap();
-    let e = error_text(&bag_header_only);
-    assert!(e.contains("header_only.bag") && e.contains("corrupt"), "{e}");
+    assert_error_says(&bag_header_only, "header_only.bag", "corrupt");
+}
+
+/// Asserts that the error for `path` names `name` and says `what`.
+fn assert_error_says(path: &Path, name: &str, what: &str) {
+    let e = error_text(path);
+    assert!(e.contains(name) && e.contains(what), "{e}");
 }
 
 #[test]
@@ -400,9 +356,9 @@ fn a_message_shorter_than_its_type_is_a_warning_naming_topic_and_time() {
     let path = dir.path().join("short.mcap");
     let mut messages = drive();
     let t_bad = T0_NS + 3_000_000_000 + 10_000_000;
-    let (topic, ty, _, mut data) = odom("/odometry/filtered", t_bad, 1.0);
-    data.truncate(data.len() / 2);
-    messages.push((topic, ty, t_bad, data));
+    let mut short = odom("/odometry/filtered", t_bad, 1.0);
+    short.data.truncate(short.data.len() / 2);
+    messages.push(short);
     write_mcap(&path, messages, Some(mcap::Compression::Lz4));
     let (_, a) = analyse(&path).expect("the rest analyses");
     let w = warning_on(&a.ticks().warnings, "/odometry/filtered");
@@ -418,12 +374,12 @@ fn a_message_shorter_than_its_type_is_a_warning_naming_topic_and_time() {
 #[test]
 fn a_scan_claiming_four_billion_ranges_fails_fast_without_allocating_them() {
     let t = T0_NS + 5_000_000_000 + 20_000_000;
-    let mut cdr = encode_cdr(&scan_message(t, 90));
+    let mut cdr = encode_cdr(&scan_message::<Cdr>(t, 90));
     // The ranges' length follows the CDR header (4), stamp (8), frame id (4 + "odom\0", padded
     // to 12) and seven floats (28): at byte 52.
     assert_eq!(&cdr[52..56], &90u32.to_le_bytes());
     cdr[52..56].copy_from_slice(&u32::MAX.to_le_bytes());
-    let mut ros1 = messages::encode_ros1(&with_ros1_header(scan_message(t, 90)));
+    let mut ros1 = messages::encode_ros1(&scan_message::<Ros1>(t, 90));
     // ROS 1: header (12 + 4 + 4), seven floats: at byte 48.
     assert_eq!(&ros1[48..52], &90u32.to_le_bytes());
     ros1[48..52].copy_from_slice(&u32::MAX.to_le_bytes());
@@ -439,7 +395,7 @@ fn a_scan_claiming_four_billion_ranges_fails_fast_without_allocating_them() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("huge_scan.mcap");
     let mut messages = drive();
-    messages.push(("/front/scan", "sensor_msgs/msg/LaserScan", t, cdr));
+    messages.push(Message::new("/front/scan", "sensor_msgs/msg/LaserScan", t, cdr));
     write_mcap(&path, messages, Some(mcap::Compression::Zstd));
     let (result, largest) = largest_allocation(|| analyse(&path));
     let (_, a) = result.expect("the rest analyses");
@@ -447,27 +403,6 @@ fn a_scan_claiming_four_billion_ranges_fails_fast_without_allocating_them() {
     let w = warning_on(&a.ticks().warnings, "/front/scan");
     assert!(w.message.contains("skipped"), "{w}");
     assert_eq!(w.time_s, Some(t as f64 * 1e-9));
-}
-
-/// The same scan with a ROS 1 header.
-fn with_ros1_header(s: LaserScan<Header2>) -> LaserScan<Header1> {
-    LaserScan {
-        header: Header1 {
-            seq: 1,
-            secs: s.header.stamp.sec as u32,
-            nsecs: s.header.stamp.nanosec,
-            frame_id: "odom".into(),
-        },
-        angle_min: s.angle_min,
-        angle_max: s.angle_max,
-        angle_increment: s.angle_increment,
-        time_increment: s.time_increment,
-        scan_time: s.scan_time,
-        range_min: s.range_min,
-        range_max: s.range_max,
-        ranges: s.ranges,
-        intensities: s.intensities,
-    }
 }
 
 #[test]
@@ -487,7 +422,7 @@ fn a_goal_at_nan_is_a_warning_and_the_analysis_goes_on() {
 
     // The only goal at NaN: no usable goal message, and still an analysis (goal progress unobserved).
     let path = dir.path().join("only_nan_goal.mcap");
-    let mut messages: Vec<Msg> = drive().into_iter().filter(|m| !m.0.contains("goal")).collect();
+    let mut messages: Vec<Msg> = drive().into_iter().filter(|m| !m.topic.contains("goal")).collect();
     messages.push(goal(T0_NS, f64::NAN, f64::NAN));
     write_mcap(&path, messages, Some(mcap::Compression::Zstd));
     let (_, a) = analyse(&path).expect("analyses");

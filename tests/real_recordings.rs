@@ -5,9 +5,11 @@
 //! The recordings live in the shared data folder beside the clone (`../shared/data`), not in
 //! the project; where it is absent these tests say so and pass.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::run;
 use robot_vitals::analysis::{Analysis, Observability, analyse_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::{self, Decoded, Format, messages};
@@ -152,19 +154,6 @@ fn every_message_decodes_to_the_same_values_from_ros1_and_cdr() {
     assert!(xs.iter().copied().fold(0.0, f64::max) > 1.0, "the robot never left the origin");
 }
 
-fn assert_close(a: &[Option<f64>], b: &[Option<f64>], what: &str) {
-    assert_eq!(a.len(), b.len(), "{what}: lengths");
-    for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        match (x, y) {
-            (Some(x), Some(y)) => {
-                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{what}[{k}]: {x} vs {y}")
-            }
-            (None, None) => {}
-            _ => panic!("{what}[{k}]: {x:?} vs {y:?}"),
-        }
-    }
-}
-
 #[test]
 fn the_three_containers_give_the_same_analysis() {
     let Some(recordings) = recordings() else { return };
@@ -193,25 +182,8 @@ fn the_three_containers_give_the_same_analysis() {
         let name = path.display().to_string();
         assert_eq!(other.len(), first.len(), "{name}: ticks");
         assert_eq!(other.ticks().start_ns, first.ticks().start_ns, "{name}: t_s");
-        for (i, v) in REGISTRY.iter().enumerate() {
-            assert_eq!(other.observability(i), first.observability(i), "{name}: {}", v.id());
-            let (a, b) = (first.vital(i), other.vital(i));
-            assert_close(a.signal, b.signal, &format!("{name} {}.signal", v.id()));
-            assert_close(a.event, b.event, &format!("{name} {}.event", v.id()));
-            assert_close(a.p, b.p, &format!("{name} {}.p", v.id()));
-        }
-        assert_close(first.p_suffering(), other.p_suffering(), &format!("{name} p_suffering"));
-        assert_close(first.health(), other.health(), &format!("{name} health"));
+        common::assert_same_series(first, other, &name, &|x| 1e-9 * x.abs().max(1.0));
     }
-}
-
-fn run(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_robot-vitals")).args(args).output().expect("run the binary");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

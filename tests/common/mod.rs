@@ -1,104 +1,91 @@
-//! Small ROS 2 MCAP recordings written by the tests themselves, with trajectories whose vitals
-//! can be worked out by hand.
+//! Small ROS 2 MCAP recordings written by the tests themselves (through the crate's test kit),
+//! with trajectories whose vitals can be worked out by hand; and the binary run as a user runs it.
 
 #![allow(dead_code)]
 
-use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::path::Path;
+use std::process::Command;
 
-use robot_vitals::recording::messages::{
-    Header2, Imu, LaserScan, Odometry, PoseStamped, Quaternion, Time2, Vector3, encode_cdr,
-};
+use robot_vitals::analysis::Analysis;
+use robot_vitals::recording::{Encoding, RosType};
+use robot_vitals::testkit::messages::{self as build, Cdr, Wire};
+use robot_vitals::testkit::{self, Message, Schema};
+use robot_vitals::vitals::REGISTRY;
 
-/// One message to write: topic, log time in seconds, payload.
-pub struct Msg {
-    pub topic: &'static str,
-    pub t_s: f64,
-    pub data: Vec<u8>,
+/// One message to write: the kit's, its log time 10⁹ s after the epoch plus the drive's time.
+pub type Msg = Message;
+
+/// Log time of `t_s` seconds into a drive: the drives start 10⁹ s after the epoch.
+fn log_time_ns(t_s: f64) -> u64 {
+    ((1_000_000_000.0 + t_s) * 1e9).round() as u64
 }
 
-fn header(t_s: f64) -> Header2 {
-    Header2 {
-        stamp: Time2 { sec: t_s.floor() as i32, nanosec: (t_s.fract() * 1e9) as u32 },
-        frame_id: "odom".into(),
-    }
+/// The header of a message at `t_s`, stamped from the epoch (as the first drives were).
+fn header(t_s: f64) -> <Cdr as Wire>::Header {
+    Cdr::header(t_s.floor() as u64 * 1_000_000_000 + (t_s.fract() * 1e9) as u64, 0)
 }
 
 pub fn odom(topic: &'static str, t_s: f64, x: f64, y: f64) -> Msg {
-    let mut m = Odometry { header: header(t_s), child_frame_id: "base_link".into(), ..Default::default() };
-    m.pose.pose.position = Vector3 { x, y, z: 0.0 };
-    m.pose.pose.orientation = Quaternion::from_yaw(0.0);
-    Msg { topic, t_s, data: encode_cdr(&m) }
+    let m = build::odometry(header(t_s), x, y, 0.0);
+    Cdr::message(topic, RosType::Odometry, log_time_ns(t_s), &m)
 }
 
 pub fn imu(topic: &'static str, t_s: f64, accel_z: f64) -> Msg {
-    let mut m = Imu { header: header(t_s), ..Default::default() };
-    m.linear_acceleration.z = accel_z;
-    Msg { topic, t_s, data: encode_cdr(&m) }
+    Cdr::message(topic, RosType::Imu, log_time_ns(t_s), &build::imu(header(t_s), accel_z))
 }
 
 pub fn goal(topic: &'static str, t_s: f64, x: f64, y: f64) -> Msg {
-    let mut m = PoseStamped { header: header(t_s), ..Default::default() };
-    m.pose.position = Vector3 { x, y, z: 0.0 };
-    Msg { topic, t_s, data: encode_cdr(&m) }
+    Cdr::message(topic, RosType::PoseStamped, log_time_ns(t_s), &build::pose_stamped(header(t_s), x, y, 0.0))
 }
 
 pub fn scan(topic: &'static str, t_s: f64, ranges: Vec<f32>) -> Msg {
-    let n = ranges.len().max(1) as f32;
-    let m = LaserScan {
-        header: header(t_s),
-        angle_min: -2.356,
-        angle_max: 2.356,
-        angle_increment: 4.712 / n,
-        range_min: 0.05,
-        range_max: 20.0,
-        ranges,
-        ..Default::default()
-    };
-    Msg { topic, t_s, data: encode_cdr(&m) }
+    Cdr::message(topic, RosType::LaserScan, log_time_ns(t_s), &build::scan(header(t_s), 2.356, ranges))
 }
 
 /// Writes `messages` (sorted by time here) as a chunked, zstd-compressed MCAP file.
 pub fn write_mcap(path: &Path, mut messages: Vec<Msg>) {
-    messages.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-    let types = [
-        ("odom", "nav_msgs/msg/Odometry"),
-        ("imu", "sensor_msgs/msg/Imu"),
-        ("goal", "geometry_msgs/msg/PoseStamped"),
-        ("scan", "sensor_msgs/msg/LaserScan"),
-    ];
-    let file = std::fs::File::create(path).expect("create test recording");
-    let mut writer = mcap::WriteOptions::new()
-        .chunk_size(Some(16 * 1024))
-        .create(BufWriter::new(file))
-        .expect("mcap writer");
-    let mut channels: BTreeMap<&str, u16> = BTreeMap::new();
-    for (i, m) in messages.iter().enumerate() {
-        let channel = match channels.get(m.topic) {
-            Some(c) => *c,
-            None => {
-                let ty = types
-                    .iter()
-                    .find(|(k, _)| m.topic.contains(k))
-                    .map(|(_, t)| *t)
-                    .unwrap_or("nav_msgs/msg/Odometry");
-                let schema = writer.add_schema(ty, "ros2msg", b"").expect("schema");
-                let c = writer.add_channel(schema, m.topic, "cdr", &BTreeMap::new()).expect("channel");
-                channels.insert(m.topic, c);
-                c
-            }
-        };
-        let t = (1_000_000_000.0 + m.t_s) * 1e9;
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: i as u32,
-            log_time: t.round() as u64,
-            publish_time: t.round() as u64,
-        };
-        writer.write_to_known_channel(&header, &m.data).expect("write");
+    messages.sort_by_key(|m| m.t_ns);
+    let options = mcap::WriteOptions::new().chunk_size(Some(16 * 1024));
+    testkit::mcap::write_file(path, options, Encoding::Cdr, Schema::Placeholder(""), &messages)
+        .expect("write test recording");
+}
+
+/// Runs the binary with `args`: its exit code, standard output and standard error.
+pub fn run(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_robot-vitals")).args(args).output().expect("run the binary");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Asserts that two series have the same length and are defined at the same ticks, each value
+/// of `b` within `tolerance(a)` of `a`'s.
+pub fn assert_close(a: &[Option<f64>], b: &[Option<f64>], what: &str, tolerance: &dyn Fn(f64) -> f64) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        match (x, y) {
+            (Some(x), Some(y)) => assert!((x - y).abs() <= tolerance(*x), "{what}[{k}]: {x} vs {y}"),
+            (None, None) => {}
+            _ => panic!("{what}[{k}]: {x:?} vs {y:?}"),
+        }
     }
-    writer.finish().expect("finish");
+}
+
+/// Asserts that `other` (named `name`) observes the vitals `first` observes and has its signals,
+/// events and P of every vital, its P(suffering) and its health, within `tolerance` (see
+/// [`assert_close`]).
+pub fn assert_same_series(first: &Analysis, other: &Analysis, name: &str, tolerance: &dyn Fn(f64) -> f64) {
+    for (i, vital) in REGISTRY.iter().enumerate() {
+        assert_eq!(other.observability(i), first.observability(i), "{name}: {}", vital.id());
+        let (a, b) = (first.vital(i), other.vital(i));
+        assert_close(a.signal, b.signal, &format!("{name} {}.signal", vital.id()), tolerance);
+        assert_close(a.event, b.event, &format!("{name} {}.event", vital.id()), tolerance);
+        assert_close(a.p, b.p, &format!("{name} {}.p", vital.id()), tolerance);
+    }
+    assert_close(first.p_suffering(), other.p_suffering(), &format!("{name} p_suffering"), tolerance);
+    assert_close(first.health(), other.health(), &format!("{name} health"), tolerance);
 }
 
 /// A robot driving along x from 0 at `speed_m_per_s` towards a goal at (`goal_x`, 0), with a
