@@ -234,7 +234,8 @@ impl Analysis {
             self.end_key = Some(profile.task.goal_tolerance);
         }
         // alarm_p_above is in [0, 1] when set, so −1 stands for "off" in the key.
-        let events_key = vec![h.alarm_below, h.alarm_p_above.unwrap_or(-1.0), h.window as f64, self.end.ticks as f64];
+        let events_key =
+            vec![h.alarm_below, h.alarm_p_above.unwrap_or(-1.0), h.window as f64, self.end.ticks as f64];
         if changes.health || vitals_changed || self.events_key.as_ref() != Some(&events_key) {
             let n = self.end.ticks;
             self.alarms =

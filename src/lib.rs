@@ -35,6 +35,8 @@
 //!   T_comp, a plot); [`fit`] fits a profile to a new robot from its own recordings; [`stats`]
 //!   holds the statistics they share.
 //! - [`sim`] is a small kinematic simulator that writes real ROS 2 MCAP recordings.
+//! - `testkit` (feature `testkit`, and in this crate's unit tests) writes the small recordings
+//!   the tests and fuzz seeds read: messages in either encoding, MCAP, ROS 1 bags.
 //! - `viz` (feature `viz`) turns an analysis into Rerun chunks; `app` (feature `gui`) is the
 //!   tuning window: the Rerun viewer with a side panel that retunes the profile live, over a
 //!   session (`app::tuner::Tuner`) that knows nothing of egui.
@@ -59,6 +61,8 @@ pub mod sampling;
 pub mod settings;
 pub mod sim;
 pub mod stats;
+#[cfg(any(test, feature = "testkit"))]
+pub mod testkit;
 pub mod vitals;
 #[cfg(feature = "viz")]
 pub mod viz;

@@ -108,10 +108,11 @@ fn saturated_suffering_under_max_is_caught_by_the_second_rule() {
         assert!(both.alarms()[e.start_tick..=e.end_tick].iter().all(Option::is_some));
     }
     // The summary says which rule fired.
-    let info = robot_vitals::recording::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/stuck.mcap"))
-        .unwrap()
-        .info()
-        .clone();
+    let info =
+        robot_vitals::recording::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/stuck.mcap"))
+            .unwrap()
+            .info()
+            .clone();
     let text = robot_vitals::report::summary_text(&both, &info, "built-in husky");
     assert!(text.contains("alarm suffering"), "{text}");
 }
@@ -120,11 +121,13 @@ fn saturated_suffering_under_max_is_caught_by_the_second_rule() {
 fn an_alarm_p_above_outside_zero_to_one_is_refused_and_null_turns_it_off() {
     let text = husky().to_yaml(&[]);
     assert!(text.contains("alarm_p_above: 0.5"), "{text}");
-    let off = Profile::from_yaml(&text.replace("alarm_p_above: 0.5", "alarm_p_above: null"), Path::new("p.yaml"))
-        .unwrap();
+    let off =
+        Profile::from_yaml(&text.replace("alarm_p_above: 0.5", "alarm_p_above: null"), Path::new("p.yaml"))
+            .unwrap();
     assert_eq!(off.health.alarm_p_above, None);
-    let err = Profile::from_yaml(&text.replace("alarm_p_above: 0.5", "alarm_p_above: 1.5"), Path::new("p.yaml"))
-        .unwrap_err()
-        .to_string();
+    let err =
+        Profile::from_yaml(&text.replace("alarm_p_above: 0.5", "alarm_p_above: 1.5"), Path::new("p.yaml"))
+            .unwrap_err()
+            .to_string();
     assert!(err.contains("health.alarm_p_above"), "{err}");
 }

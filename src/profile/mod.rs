@@ -167,7 +167,10 @@ impl Profile {
         if let Some(p) = self.health.alarm_p_above
             && !(0.0..=1.0).contains(&p)
         {
-            return invalid("health.alarm_p_above", format!("must be a probability in [0, 1] or null, not {p}"));
+            return invalid(
+                "health.alarm_p_above",
+                format!("must be a probability in [0, 1] or null, not {p}"),
+            );
         }
         if self.health.log_base == 1.0 {
             return invalid("health.log_base", "a logarithm cannot have base 1".into());
