@@ -109,13 +109,30 @@ pub fn complete_p(p_suffering: &[Option<f64>], members: &[&[Option<f64>]]) -> Ve
 /// The mean of `p` over the `window` ticks ending at each tick, defined where all of them are.
 pub fn window_mean(p: &[Option<f64>], window: usize) -> Vec<Option<f64>> {
     let window = window.max(1);
-    (0..p.len())
-        .map(|k| {
-            let from = (k + 1).checked_sub(window)?;
-            let values: Option<Vec<f64>> = p[from..=k].iter().copied().collect();
-            values.map(|v| v.iter().sum::<f64>() / window as f64)
-        })
-        .collect()
+    let mut out = Vec::with_capacity(p.len());
+    let (mut sum, mut missing) = (0.0, 0usize);
+    // A running sum as in `health`, re-derived once a window so that rounding cannot build up.
+    for k in 0..p.len() {
+        match p[k] {
+            Some(v) => sum += v,
+            None => missing += 1,
+        }
+        if k >= window {
+            match p[k - window] {
+                Some(v) => sum -= v,
+                None => missing -= 1,
+            }
+        }
+        if k + 1 < window || missing > 0 {
+            out.push(None);
+            continue;
+        }
+        if k % window == 0 {
+            sum = p[k + 1 - window..=k].iter().flatten().sum();
+        }
+        out.push(Some(sum / window as f64));
+    }
+    out
 }
 
 /// Which alarm rule holds at a tick.
@@ -332,6 +349,23 @@ mod tests {
         assert_eq!(events[0].rules, [AlarmRule::Suffering]);
         // Turned off, only the paper's rule is left, and it does not fire.
         assert!(alarms(&h, &mean, -1.4, None).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn window_mean_matches_the_direct_mean_and_waits_for_a_full_window() {
+        let p: Vec<Option<f64>> =
+            (0..40).map(|k| if k == 17 { None } else { Some(((k * 7) % 11) as f64 / 11.0) }).collect();
+        let m = window_mean(&p, 5);
+        for k in 0..40 {
+            let direct = (k + 1 >= 5)
+                .then(|| p[k + 1 - 5..=k].iter().copied().collect::<Option<Vec<f64>>>())
+                .flatten()
+                .map(|v| v.iter().sum::<f64>() / 5.0);
+            match (m[k], direct) {
+                (Some(a), Some(b)) => assert!((a - b).abs() < 1e-12, "tick {k}"),
+                (a, b) => assert_eq!(a, b, "tick {k}"),
+            }
+        }
     }
 
     #[test]
