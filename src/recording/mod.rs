@@ -13,7 +13,6 @@
 pub mod bag;
 pub mod mcap;
 pub mod messages;
-pub(crate) mod ros1;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

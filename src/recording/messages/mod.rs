@@ -1,9 +1,21 @@
 //! The ROS message types the vitals read, and their decoding from CDR (ROS 2) and ROS 1 payloads.
 //!
+//! This module holds what both encodings share: the decoded types ([`Decoded`], [`Pose2`],
+//! [`Scan`]), the wire structs (one set for both encodings; only the header differs), the
+//! [`Wire`] trait that each encoding implements, and [`decode`], which picks the encoding.
+//! [`cdr`] (OMG CDR, aligned, either byte order) and [`ros1`] (little endian, unaligned) each
+//! implement [`Wire`] and import only from here, never from each other.
+//!
 //! Each type is reduced as it is decoded to what the engine keeps: a planar pose, the IMU's
-//! z acceleration, a scan's geometry and ranges. Decoding is bounds-checked by the
-//! [`cdr_encoding`] deserializer (every length is checked against the bytes that remain before
-//! anything is allocated), so a corrupt length can fail a message but never size an allocation.
+//! z acceleration, a scan's geometry and ranges. Decoding is bounds-checked (every length is
+//! checked against the bytes that remain before anything is allocated), so a corrupt length can
+//! fail a message but never size an allocation. A scan's ranges, the one large field, are not
+//! read through serde one `f32` at a time: their `float32[]` is located in the payload and copied
+//! in one go ([`byteorder::ByteOrder::read_f32_into`]), and [`check`] validates a scan without
+//! copying them at all.
+
+mod cdr;
+mod ros1;
 
 use serde::{Deserialize, Serialize};
 
@@ -335,90 +347,144 @@ fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
 
 /// Decodes one payload of type `ty` in `encoding`, reduced to what the engine keeps.
 pub fn decode(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<Decoded, DecodeError> {
+    reduce_in(encoding, ty, data, Ranges::Copy)
+}
+
+/// Whether [`decode`] would succeed, at less cost: a scan's ranges are located and their length
+/// checked, but not copied. For the sampler, which holds a scan's payload until a tick takes it
+/// but must report an undecodable one when it arrives.
+pub fn check(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<(), DecodeError> {
+    reduce_in(encoding, ty, data, Ranges::Skip).map(drop)
+}
+
+/// Whether a scan's ranges are copied out ([`decode`]) or only located ([`check`]).
+#[derive(Clone, Copy, PartialEq)]
+enum Ranges {
+    Copy,
+    Skip,
+}
+
+/// The dispatch on the encoding (and for CDR, on the byte order its header names).
+fn reduce_in(encoding: Encoding, ty: RosType, data: &[u8], ranges: Ranges) -> Result<Decoded, DecodeError> {
     match encoding {
-        Encoding::Cdr => decode_cdr(ty, data),
-        Encoding::Ros1 => super::ros1::decode(ty, data),
+        Encoding::Cdr => match cdr::split(data)? {
+            (cdr::Order::Big, body) => reduce::<cdr::Cdr<byteorder::BigEndian>>(ty, body, ranges),
+            (cdr::Order::Little, body) => reduce::<cdr::Cdr<byteorder::LittleEndian>>(ty, body, ranges),
+        },
+        Encoding::Ros1 => reduce::<ros1::Ros1>(ty, data, ranges),
     }
 }
 
-fn decode_cdr(ty: RosType, data: &[u8]) -> Result<Decoded, DecodeError> {
-    let Some((header, body)) = data.split_first_chunk::<4>() else {
-        return Err(DecodeError::Truncated("no CDR encapsulation header".into()));
-    };
-    let representation = u16::from_be_bytes([header[0], header[1]]);
-    match representation {
-        0x0000 => decode_body::<byteorder::BigEndian>(ty, body),
-        0x0001 => decode_body::<byteorder::LittleEndian>(ty, body),
-        other => Err(DecodeError::Representation(other)),
-    }
-}
-
-/// A wire format: how a header looks and how a type is read from bytes.
+/// A wire format: how a header looks, how a type is read from bytes, and how primitives are
+/// laid out (for the ranges, which are read without serde).
 ///
 /// The message structs above are shared by both encodings; only the header differs (ROS 1 has
 /// `seq`), so one [`reduce`] serves both.
 pub(crate) trait Wire {
     /// `std_msgs/Header` in this encoding.
     type Header: for<'de> Deserialize<'de>;
-    /// Reads a `T` from the start of `body`.
-    fn read<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError>;
+    /// The byte order of numbers.
+    type Order: byteorder::ByteOrder;
+    /// Whether a primitive is aligned to its size from the start of the body (CDR) or packed
+    /// (ROS 1).
+    const ALIGNED: bool;
+    /// Reads a `T` from the start of `body`; gives it with the bytes it took (padding included).
+    fn read_prefix<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError>;
 }
 
-struct Cdr<BO>(std::marker::PhantomData<BO>);
+fn read<'a, W: Wire, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
+    W::read_prefix(body).map(|(value, _)| value)
+}
 
-impl<BO: byteorder::ByteOrder> Wire for Cdr<BO> {
-    type Header = Header2;
-    fn read<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
-        cdr_encoding::from_bytes::<T, BO>(body)
-            .map(|(value, _)| value)
-            .map_err(|e| DecodeError::Truncated(e.to_string()))
+/// `sensor_msgs/LaserScan` up to its two sequences: what serde reads of a scan. Every field is
+/// read, so that the ones after it are found, though not all are kept.
+#[derive(Deserialize)]
+#[allow(dead_code)]
+struct ScanHead<H> {
+    header: H,
+    angle_min: f32,
+    angle_max: f32,
+    angle_increment: f32,
+    time_increment: f32,
+    scan_time: f32,
+    range_min: f32,
+    range_max: f32,
+}
+
+/// The bytes of the `float32[]` whose length prefix is at (or, aligned, after) byte `at` of
+/// `body`, and the offset after it. The length is checked against the bytes left before
+/// anything is sized by it.
+fn float32_seq<W: Wire>(body: &[u8], at: usize) -> Result<(&[u8], usize), DecodeError> {
+    let at = if W::ALIGNED { at.next_multiple_of(4) } else { at };
+    let Some(prefix) = body.get(at..).and_then(|b| b.first_chunk::<4>()) else {
+        return Err(DecodeError::Truncated(format!(
+            "a float32[] length cut short at byte {at} of {}",
+            body.len()
+        )));
+    };
+    let n = <W::Order as byteorder::ByteOrder>::read_u32(prefix) as usize;
+    // After a 4-aligned u32, the f32s need no padding.
+    let start = at + 4;
+    let left = body.len() - start;
+    if n > left / 4 {
+        return Err(DecodeError::Truncated(format!("float32[{n}] at byte {start} with {left} byte(s) left")));
     }
+    Ok((&body[start..start + 4 * n], start + 4 * n))
 }
 
-fn decode_body<BO: byteorder::ByteOrder>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
-    reduce::<Cdr<BO>>(ty, body)
+fn reduce_scan<W: Wire>(body: &[u8], ranges: Ranges) -> Result<Scan, DecodeError> {
+    let (s, used): (ScanHead<W::Header>, usize) = W::read_prefix(body)?;
+    let (range_bytes, next) = float32_seq::<W>(body, used)?;
+    // The intensities are not kept, but a scan cut inside them is as broken as any other.
+    float32_seq::<W>(body, next)?;
+    for (v, name) in [
+        (s.angle_min, "angle_min"),
+        (s.angle_increment, "angle_increment"),
+        (s.range_min, "range_min"),
+        (s.range_max, "range_max"),
+    ] {
+        if !v.is_finite() {
+            return Err(DecodeError::NonFinite(name));
+        }
+    }
+    let ranges = match ranges {
+        Ranges::Copy => {
+            let mut out = vec![0f32; range_bytes.len() / 4];
+            <W::Order as byteorder::ByteOrder>::read_f32_into(range_bytes, &mut out);
+            out
+        }
+        Ranges::Skip => Vec::new(),
+    };
+    Ok(Scan {
+        angle_min: s.angle_min,
+        angle_increment: s.angle_increment,
+        range_min: s.range_min,
+        range_max: s.range_max,
+        ranges,
+    })
 }
 
 /// Reads a message of type `ty` in wire format `W` and reduces it to [`Decoded`].
-pub(crate) fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
+fn reduce<W: Wire>(ty: RosType, body: &[u8], ranges: Ranges) -> Result<Decoded, DecodeError> {
     match ty {
         RosType::Odometry => {
-            let odom: Odometry<W::Header> = W::read(body)?;
+            let odom: Odometry<W::Header> = read::<W, _>(body)?;
             Ok(Decoded::Odometry(planar(&odom.pose.pose, "pose")?))
         }
         RosType::Imu => {
-            let z = W::read::<Imu<W::Header>>(body)?.linear_acceleration.z;
+            let z = read::<W, Imu<W::Header>>(body)?.linear_acceleration.z;
             if !z.is_finite() {
                 return Err(DecodeError::NonFinite("linear_acceleration.z"));
             }
             Ok(Decoded::Imu { accel_z_m_per_s2: z })
         }
-        RosType::LaserScan => {
-            let s: LaserScan<W::Header> = W::read(body)?;
-            for (v, name) in [
-                (s.angle_min, "angle_min"),
-                (s.angle_increment, "angle_increment"),
-                (s.range_min, "range_min"),
-                (s.range_max, "range_max"),
-            ] {
-                if !v.is_finite() {
-                    return Err(DecodeError::NonFinite(name));
-                }
-            }
-            Ok(Decoded::Scan(Scan {
-                angle_min: s.angle_min,
-                angle_increment: s.angle_increment,
-                range_min: s.range_min,
-                range_max: s.range_max,
-                ranges: s.ranges,
-            }))
-        }
+        RosType::LaserScan => reduce_scan::<W>(body, ranges).map(Decoded::Scan),
         RosType::PoseStamped => {
-            let pose: PoseStamped<W::Header> = W::read(body)?;
+            let pose: PoseStamped<W::Header> = read::<W, _>(body)?;
             Ok(Decoded::Pose(planar(&pose.pose, "pose")?))
         }
         RosType::PoseWithCovarianceStamped => {
-            let pose: PoseWithCovarianceStamped<W::Header> = W::read(body)?;
+            let pose: PoseWithCovarianceStamped<W::Header> = read::<W, _>(body)?;
             Ok(Decoded::Pose(planar(&pose.pose.pose, "pose")?))
         }
     }
@@ -427,18 +493,14 @@ pub(crate) fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, Decod
 /// Serialises a message as ROS 2 CDR (little endian, with the encapsulation header), as
 /// `ros2 bag record` writes it. Used by the simulator and the tests.
 pub fn encode_cdr<T: Serialize>(message: &T) -> Vec<u8> {
-    let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    // Serialising plain structs of numbers, strings and vectors into a Vec cannot fail.
-    let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message).unwrap_or_default();
-    out.extend_from_slice(&body);
-    out
+    cdr::encode(message, cdr::Order::Little)
 }
 
 /// Serialises a message in the ROS 1 wire format, as a bag's message data holds it (no length
 /// prefix). Use the `Header1` variant of a type. Used by the tests to write ROS 1 recordings.
 pub fn encode_ros1<T: Serialize>(message: &T) -> Vec<u8> {
     // As for CDR: plain structs of numbers, strings, vectors and arrays always serialise.
-    super::ros1::encode(message).unwrap_or_default()
+    ros1::encode(message).unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -510,6 +572,82 @@ mod tests {
             decode(RosType::PoseStamped, Encoding::Cdr, &encode_cdr(&goal)),
             Err(DecodeError::NonFinite("pose"))
         );
+    }
+
+    /// The ranges as the reader read them before the bulk copy: the whole `LaserScan` through
+    /// serde, one `f32` at a time.
+    fn per_element<W: Wire>(body: &[u8]) -> Result<Vec<f32>, DecodeError> {
+        read::<W, LaserScan<W::Header>>(body).map(|s| s.ranges)
+    }
+
+    #[test]
+    fn the_bulk_copy_of_the_ranges_matches_serde_one_f32_at_a_time() {
+        use byteorder::{BigEndian, LittleEndian};
+        use rand::{Rng as _, SeedableRng as _};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        for case in 0..400 {
+            let beams = rng.random_range(0..700);
+            let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..10) {
+                0 => f32::INFINITY,
+                1 => f32::NAN,
+                _ => rng.random_range(0.0..30.0),
+            };
+            let ranges: Vec<f32> = (0..beams).map(|_| value(&mut rng)).collect();
+            let intensities: Vec<f32> = (0..rng.random_range(0..5)).map(|_| value(&mut rng)).collect();
+            // Frame ids of every length mod 4 put the sequences at every offset.
+            let frame_id = "laser_frame".chars().take(rng.random_range(0..11)).collect::<String>();
+            let scan = LaserScan {
+                header: Header2 { stamp: Time2 { sec: case, nanosec: 7 }, frame_id: frame_id.clone() },
+                angle_min: -1.5,
+                angle_max: 1.5,
+                angle_increment: 0.01,
+                time_increment: 1e-5,
+                scan_time: 0.1,
+                range_min: 0.05,
+                range_max: 25.0,
+                ranges,
+                intensities,
+            };
+            let ros1 = LaserScan {
+                header: Header1 { seq: 1, secs: 2, nsecs: 3, frame_id },
+                angle_min: scan.angle_min,
+                angle_max: scan.angle_max,
+                angle_increment: scan.angle_increment,
+                time_increment: scan.time_increment,
+                scan_time: scan.scan_time,
+                range_min: scan.range_min,
+                range_max: scan.range_max,
+                ranges: scan.ranges.clone(),
+                intensities: scan.intensities.clone(),
+            };
+            let le = cdr::encode(&scan, cdr::Order::Little);
+            let be = cdr::encode(&scan, cdr::Order::Big);
+            let r1 = encode_ros1(&ros1);
+            let old: [fn(&[u8]) -> Result<Vec<f32>, DecodeError>; 3] = [
+                |b| per_element::<cdr::Cdr<LittleEndian>>(&b[4..]),
+                |b| per_element::<cdr::Cdr<BigEndian>>(&b[4..]),
+                per_element::<ros1::Ros1>,
+            ];
+            let wires = [(Encoding::Cdr, &le), (Encoding::Cdr, &be), (Encoding::Ros1, &r1)];
+            for ((encoding, bytes), old) in wires.into_iter().zip(old) {
+                let Ok(Decoded::Scan(new)) = decode(RosType::LaserScan, encoding, bytes) else {
+                    panic!("case {case} {encoding:?}: not a scan")
+                };
+                let old_ranges = old(bytes).expect("serde reads it");
+                let bits = |v: &[f32]| v.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&new.ranges), bits(&old_ranges), "case {case} {encoding:?}");
+                assert_eq!((new.angle_min, new.range_max), (-1.5, 25.0));
+                assert_eq!(check(RosType::LaserScan, encoding, bytes), Ok(()));
+                // Cut anywhere, both refuse it (the payload ends with the intensities).
+                let cut = rng.random_range(4..bytes.len());
+                assert!(old(&bytes[..cut]).is_err(), "case {case} {encoding:?} cut {cut}");
+                assert!(
+                    decode(RosType::LaserScan, encoding, &bytes[..cut]).is_err(),
+                    "case {case} cut {cut}"
+                );
+                assert!(check(RosType::LaserScan, encoding, &bytes[..cut]).is_err(), "case {case} cut {cut}");
+            }
+        }
     }
 
     #[test]

@@ -15,39 +15,45 @@ use std::fmt;
 use serde::de::{self, DeserializeSeed, SeqAccess, Visitor};
 use serde::ser::{self, Serialize};
 
-use super::messages::{DecodeError, Decoded, Header1, RosType, Wire, reduce};
-
-/// Decodes a ROS 1 payload of type `ty`.
-pub(crate) fn decode(ty: RosType, data: &[u8]) -> Result<Decoded, DecodeError> {
-    reduce::<Ros1>(ty, data)
-}
+use super::{DecodeError, Header1, Wire};
 
 /// Serialises a message in the ROS 1 wire format (no length prefix, as bags store it).
-pub(crate) fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, Error> {
+pub(super) fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, Error> {
     let mut out = Vec::new();
     message.serialize(&mut Serializer { out: &mut out })?;
     Ok(out)
 }
 
-/// The ROS 1 wire format, for [`reduce`].
-pub(crate) struct Ros1;
+/// The ROS 1 wire format, for [`super::reduce`].
+pub(super) struct Ros1;
 
 impl Wire for Ros1 {
     type Header = Header1;
-    fn read<'a, T: de::Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
-        from_bytes(body).map_err(|e| DecodeError::Truncated(e.to_string()))
+    type Order = byteorder::LittleEndian;
+    const ALIGNED: bool = false;
+
+    fn read_prefix<'a, T: de::Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError> {
+        from_prefix(body).map_err(|e| DecodeError::Truncated(e.to_string()))
     }
 }
 
-/// Reads a `T` from the start of `data`; bytes after it are ignored, as the CDR reader does.
-pub(crate) fn from_bytes<'de, T: de::Deserialize<'de>>(data: &'de [u8]) -> Result<T, Error> {
+/// Reads a `T` from the start of `data`, with the bytes it took; bytes after it are ignored, as
+/// the CDR reader does.
+fn from_prefix<'de, T: de::Deserialize<'de>>(data: &'de [u8]) -> Result<(T, usize), Error> {
     let mut de = Deserializer { input: data, total: data.len() };
-    T::deserialize(&mut de)
+    let value = T::deserialize(&mut de)?;
+    Ok((value, de.at()))
+}
+
+/// Reads a `T` from the start of `data`; bytes after it are ignored.
+#[cfg(test)]
+fn from_bytes<'de, T: de::Deserialize<'de>>(data: &'de [u8]) -> Result<T, Error> {
+    from_prefix(data).map(|(value, _)| value)
 }
 
 /// Why a ROS 1 payload could not be read or written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub(crate) enum Error {
+pub(super) enum Error {
     /// The payload ends before the field does.
     #[error("{needed} byte(s) needed at byte {at} of {total}")]
     Eof {
@@ -476,10 +482,15 @@ impl ser::SerializeStruct for &mut Serializer<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::messages::{
-        Imu, LaserScan, Odometry, PoseStamped, PoseWithCovarianceStamped, Quaternion, Vector3,
+    use super::super::{
+        Decoded, Encoding, Imu, LaserScan, Odometry, PoseStamped, PoseWithCovarianceStamped, Quaternion,
+        RosType, Vector3,
     };
     use super::*;
+
+    fn decode(ty: RosType, data: &[u8]) -> Result<Decoded, DecodeError> {
+        super::super::decode(ty, Encoding::Ros1, data)
+    }
 
     fn header() -> Header1 {
         Header1 { seq: 7, secs: 3, nsecs: 5, frame_id: "odom".into() }
