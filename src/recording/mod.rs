@@ -11,6 +11,7 @@
 //! chunk ends or skips that part with a [`Warning`], and the rest is delivered.
 
 pub mod bag;
+mod bounded;
 pub mod mcap;
 pub mod messages;
 
