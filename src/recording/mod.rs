@@ -153,12 +153,16 @@ impl fmt::Display for Warning {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
     /// The file or directory could not be opened or read.
-    #[error("{}: {source}", path.display())]
+    ///
+    /// The cause is printed here and is not also the error's `source`: the CLI prints the chain
+    /// (`anyhow`'s `{:#}`) and the batch table and the tuning window print the error alone, and
+    /// each must show the OS message exactly once.
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The path is not a recording this tool reads.
     #[error("{}: {reason}", path.display())]
@@ -179,8 +183,8 @@ pub enum RecordingError {
 }
 
 impl RecordingError {
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.to_owned(), source }
+    pub(crate) fn io(path: &Path, cause: std::io::Error) -> Self {
+        Self::Io { path: path.to_owned(), cause }
     }
 }
 
@@ -277,4 +281,24 @@ pub fn find_recordings(path: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     walk(path, &mut out);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_file_names_its_os_error_exactly_once_alone_and_as_a_chain() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nothere.mcap");
+        let os = std::fs::metadata(&path).unwrap_err().to_string();
+        let Err(err) = open(&path) else { panic!("a missing file opened") };
+        let alone = err.to_string();
+        assert_eq!(alone.matches(&os).count(), 1, "{alone}");
+        assert!(alone.contains("nothere.mcap"), "{alone}");
+        // As the CLI prints it: through the sampler's error and anyhow's chain.
+        let chain = format!("{:#}", anyhow::Error::from(crate::sampling::SamplingError::from(err)));
+        assert_eq!(chain.matches(&os).count(), 1, "{chain}");
+        assert_eq!(chain, alone);
+    }
 }
