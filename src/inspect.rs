@@ -2,27 +2,19 @@
 
 use std::fmt::Write as _;
 
-use crate::inputs::Input;
+use crate::inputs::{Input, InputStatus};
 use crate::profile::Profile;
 use crate::recording::{RecordingInfo, same_topic};
+use crate::sampling;
 use crate::vitals::REGISTRY;
 
-/// Whether `input` can be filled from `info` under `profile`; if not, why not.
-pub fn role_status(info: &RecordingInfo, profile: &Profile, input: Input) -> Result<String, String> {
-    match profile.topic(input) {
-        None if input == Input::Goal && profile.goal.is_some() => Ok("fixed goal from the profile".into()),
-        None => Err("no topic mapped in the profile".into()),
-        Some(name) => match info.topic(name) {
-            None => Err(format!("no {name} topic in the recording")),
-            Some(t) => match t.ros_type() {
-                Some(ty) if input.accepts(ty) && t.wire().is_some() => Ok(t.name.clone()),
-                Some(ty) if input.accepts(ty) => {
-                    Err(format!("{} is in encoding `{}`, which is not decoded", t.name, t.encoding))
-                }
-                _ => Err(format!("{} is a {}", t.name, t.type_name)),
-            },
-        },
-    }
+/// Whether `input` can be filled from `info` under `profile`; if not, why not. The sampler's own
+/// resolution ([`sampling::input_statuses`]), so that `inspect` says what `analyze` will do.
+pub fn role_status(info: &RecordingInfo, profile: &Profile, input: Input) -> InputStatus {
+    sampling::input_statuses(info, profile)
+        .into_iter()
+        .find(|(i, _)| *i == input)
+        .map_or(InputStatus::NotMapped, |(_, status)| status)
 }
 
 /// Topics of a type that could fill `input`, other than the one mapped.
@@ -70,11 +62,11 @@ pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str) -> 
     }
     let _ = writeln!(out, "\nprofile {} ({profile_source})", profile.robot.name);
     let mut filled = Vec::new();
-    for input in Input::ALL {
-        let status = role_status(info, profile, input);
+    for (input, status) in sampling::input_statuses(info, profile) {
         let line = match &status {
-            Ok(from) => format!("ok     {from}"),
-            Err(why) => {
+            InputStatus::Topic(from) => format!("ok     {from}"),
+            InputStatus::FixedGoal => format!("ok     {status}"),
+            why => {
                 let hint = suggestions(info, profile, input);
                 if hint.is_empty() {
                     format!("EMPTY  {why}")
@@ -84,7 +76,7 @@ pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str) -> 
             }
         };
         let _ = writeln!(out, "  {:<13} {line}", input.role());
-        if status.is_ok() {
+        if status.available() {
             filled.push(input);
         }
     }

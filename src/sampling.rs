@@ -8,14 +8,23 @@
 //!
 //! What is kept is what the vitals need and no more: poses per tick, the IMU's z acceleration
 //! per message (a few bytes each, for the jerk window), and one scan per tick (the latest at or
-//! before it; scans between ticks are dropped as they are decoded).
+//! before it).
+//!
+//! What is decoded is no more than that either. A scan is the one large message, and at the
+//! paper's 1 Hz with a 10 Hz laser nine scans in ten are replaced before a tick takes them: so a
+//! scan is only checked when it arrives ([`messages::check`]: its lengths and geometry, not its
+//! ranges), its payload is copied into a reused buffer (the message borrows the reader's chunk),
+//! and it is decoded when a tick takes it. An undecodable scan is therefore reported when it
+//! arrives, whether or not a tick would have taken it, exactly as when every scan was decoded,
+//! and the scan held before it stays held. The other inputs are small and decoded on arrival.
 
 use std::collections::HashMap;
 
 use crate::inputs::{Input, InputStatus, Ticks};
 use crate::profile::Profile;
 use crate::recording::{
-    Decoded, Pose2, RawMessage, Recording, RecordingError, RosType, Scan, Warning, messages,
+    Decoded, Encoding, Pose2, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Warning,
+    messages,
 };
 
 /// Most ticks a grid may have: 2^20, twelve days at 1 Hz. A longer grid is far more often a log
@@ -30,10 +39,10 @@ pub enum SamplingError {
     #[error(transparent)]
     Recording(#[from] RecordingError),
     /// Nothing on the mapped topics.
-    #[error("{path}: no message on any topic the profile maps ({topics})")]
+    #[error("{}: no message on any topic the profile maps ({topics})", path.display())]
     Empty {
         /// The recording.
-        path: String,
+        path: std::path::PathBuf,
         /// The mapped topics.
         topics: String,
     },
@@ -42,15 +51,21 @@ pub enum SamplingError {
 struct Role {
     input: Input,
     ty: RosType,
-    encoding: crate::recording::Encoding,
+    encoding: Encoding,
 }
 
 /// Each input's status, and the roles that each recorded topic fills.
 type Resolved = (Vec<(Input, InputStatus)>, HashMap<String, Vec<Role>>);
 
+/// Each input's status against what a recording holds under `profile`, in [`Input::ALL`]
+/// order, before any message is read: which topic fills it, or why none can. `inspect` prints
+/// these; [`sample`] starts from them (and then says which topics gave no usable message).
+pub fn input_statuses(info: &RecordingInfo, profile: &Profile) -> Vec<(Input, InputStatus)> {
+    resolve(info, profile).0
+}
+
 /// Settles each input's status against the recording, and which topic fills it.
-fn resolve(recording: &dyn Recording, profile: &Profile) -> Resolved {
-    let info = recording.info();
+fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
     let mut statuses = Vec::new();
     let mut roles: HashMap<String, Vec<Role>> = HashMap::new();
     for input in Input::ALL {
@@ -82,6 +97,46 @@ fn resolve(recording: &dyn Recording, profile: &Profile) -> Resolved {
     (statuses, roles)
 }
 
+/// The latest scan's payload, undecoded until a tick takes it. The buffer is reused from scan to
+/// scan, so holding one costs a copy and no allocation.
+#[derive(Default)]
+struct PendingScan {
+    data: Vec<u8>,
+    /// Whether `data` holds a scan no tick has taken yet.
+    fresh: bool,
+    encoding: Option<Encoding>,
+    topic: String,
+    t: u64,
+}
+
+/// A [`PendingScan`] taken by a tick.
+struct TakenScan<'a> {
+    data: &'a [u8],
+    encoding: Encoding,
+    topic: &'a str,
+    t: u64,
+}
+
+impl PendingScan {
+    /// Holds a checked scan's payload in place of the one before.
+    fn hold(&mut self, topic: &str, t: u64, encoding: Encoding, data: &[u8]) {
+        self.data.clear();
+        self.data.extend_from_slice(data);
+        self.fresh = true;
+        self.encoding = Some(encoding);
+        if self.topic != topic {
+            self.topic = topic.to_owned();
+        }
+        self.t = t;
+    }
+
+    /// The scan to decode, if one arrived since the last take.
+    fn take(&mut self) -> Option<TakenScan<'_>> {
+        let encoding = self.encoding.filter(|_| std::mem::take(&mut self.fresh))?;
+        Some(TakenScan { data: &self.data, encoding, topic: &self.topic, t: self.t })
+    }
+}
+
 /// The zero-order-hold state while the stream goes by.
 struct Sampler<'p> {
     dt_ns: f64,
@@ -91,8 +146,8 @@ struct Sampler<'p> {
     ekf: Option<Pose2>,
     raw: Option<Pose2>,
     goal: Option<[f64; 2]>,
-    /// The latest scan, not yet held by a tick.
-    pending_scan: Option<Scan>,
+    /// The latest scan, checked but not decoded, not yet held by a tick.
+    pending_scan: PendingScan,
     held_scan: Option<u32>,
     ticks: Ticks,
     last_time: HashMap<String, u64>,
@@ -128,11 +183,22 @@ impl Sampler<'_> {
         self.ticks.ekf.push(self.ekf);
         self.ticks.raw.push(self.raw);
         self.ticks.goal.push(self.goal.or(self.fixed_goal));
-        if let Some(mut scan) = self.pending_scan.take() {
-            // The decoder's vector grew by doubling; a held scan keeps only its ranges.
-            scan.ranges.shrink_to_fit();
-            self.ticks.scans.push(scan);
-            self.held_scan = Some(self.ticks.scans.len() as u32 - 1);
+        if let Some(pending) = self.pending_scan.take() {
+            match messages::decode(RosType::LaserScan, pending.encoding, pending.data) {
+                Ok(Decoded::Scan(scan)) => {
+                    self.ticks.scans.push(scan);
+                    self.held_scan = Some(self.ticks.scans.len() as u32 - 1);
+                }
+                // Neither is met: a pending scan passed `check`, which fails wherever decoding
+                // would, and a LaserScan decodes to a scan. Were one met, the scan would be
+                // reported as one that fails on arrival is, and the scan held before stays held.
+                Ok(_) => {}
+                Err(e) => {
+                    let entry =
+                        self.bad.entry((pending.topic.to_owned(), e.to_string())).or_insert((pending.t, 0));
+                    entry.1 += 1;
+                }
+            }
         }
         self.ticks.scan.push(self.held_scan);
     }
@@ -157,7 +223,13 @@ impl Sampler<'_> {
             }
         }
         let Some(first) = roles.first() else { return };
-        let mut decoded = match messages::decode(first.ty, first.encoding, msg.data) {
+        // A scan is checked now and decoded when a tick takes it (see the module doc).
+        let checked = if first.ty == RosType::LaserScan {
+            messages::check(first.ty, first.encoding, msg.data).map(|()| None)
+        } else {
+            messages::decode(first.ty, first.encoding, msg.data).map(Some)
+        };
+        let mut decoded = match checked {
             Ok(d) => d,
             Err(e) => {
                 let entry = self.bad.entry((topic.clone(), e.to_string())).or_insert((t, 0));
@@ -181,19 +253,16 @@ impl Sampler<'_> {
         for role in roles {
             *self.used.entry(role.input).or_default() += 1;
             match (&role.input, &mut decoded) {
-                (Input::EkfOdometry, Decoded::Odometry(p)) => self.ekf = Some(*p),
-                (Input::RawOdometry, Decoded::Odometry(p)) => self.raw = Some(*p),
-                (Input::Imu, Decoded::Imu { accel_z_m_per_s2 }) => {
+                (Input::EkfOdometry, Some(Decoded::Odometry(p))) => self.ekf = Some(*p),
+                (Input::RawOdometry, Some(Decoded::Odometry(p))) => self.raw = Some(*p),
+                (Input::Imu, Some(Decoded::Imu { accel_z_m_per_s2 })) => {
                     self.ticks.imu_accel_z.push((t, *accel_z_m_per_s2))
                 }
-                (Input::Goal, Decoded::Pose(p)) => {
+                (Input::Goal, Some(Decoded::Pose(p))) => {
                     self.goal = Some([p.x, p.y]);
                     self.ticks.last_goal_ns = Some(t);
                 }
-                // Moved, not copied: only the scan input takes a LaserScan.
-                (Input::Scan, Decoded::Scan(s)) => {
-                    self.pending_scan = Some(std::mem::take(s));
-                }
+                (Input::Scan, None) => self.pending_scan.hold(topic, t, role.encoding, msg.data),
                 _ => {}
             }
         }
@@ -259,7 +328,7 @@ pub fn sample(
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Ticks, SamplingError> {
-    let (statuses, roles) = resolve(recording, profile);
+    let (statuses, roles) = resolve(recording.info(), profile);
     let info = recording.info().clone();
     let goal_from_topic =
         statuses.iter().any(|(i, s)| *i == Input::Goal && matches!(s, InputStatus::Topic(_)));
@@ -274,7 +343,7 @@ pub fn sample(
             ekf: None,
             raw: None,
             goal: None,
-            pending_scan: None,
+            pending_scan: PendingScan::default(),
             held_scan: None,
             ticks: Ticks { dt_s: 1.0 / profile.sampling.rate_hz, ..Default::default() },
             last_time: HashMap::new(),
@@ -312,10 +381,7 @@ pub fn sample(
     progress(1.0);
     if ticks.end_ns == 0 && ticks.is_empty() {
         let topics: Vec<&str> = roles.keys().map(String::as_str).collect();
-        return Err(SamplingError::Empty {
-            path: info.path.display().to_string(),
-            topics: topics.join(", "),
-        });
+        return Err(SamplingError::Empty { path: info.path.clone(), topics: topics.join(", ") });
     }
     Ok(ticks)
 }
