@@ -9,6 +9,10 @@
 //!
 //! Damage is reported, not fatal, once something has been read: a truncated tail or a corrupt
 //! chunk ends or skips that part with a [`Warning`], and the rest is delivered.
+//!
+//! The parts: [`mcap`] and [`bag`] are the two container readers, on the bounded reads they
+//! share in `bounded`; each delivers [`RawMessage`]s, which [`messages`] decodes into
+//! [`Decoded`] values for the sampler.
 
 pub mod bag;
 mod bounded;

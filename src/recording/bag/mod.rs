@@ -18,6 +18,10 @@
 //! part of a damaged bag cannot be read through it. Here, every length read from the file is
 //! checked against the bytes that are there and against [`MAX_RECORD_BYTES`] before anything
 //! is allocated, and decompression stops at the size the chunk claims.
+//!
+//! The parts: `records` frames records and says what is wrong with one (`BagError`), `chunks`
+//! loads and walks a chunk, `index` learns what the bag holds at open, and this file is the
+//! reader that ties them together.
 
 mod chunks;
 mod index;
