@@ -12,18 +12,20 @@
 //!
 //! What is decoded is no more than that either. A scan is the one large message, and at the
 //! paper's 1 Hz with a 10 Hz laser nine scans in ten are replaced before a tick takes them: so a
-//! scan is only checked when it arrives ([`messages::check`]: its lengths and geometry, not its
-//! ranges), its payload is copied into a reused buffer (the message borrows the reader's chunk),
-//! and it is decoded when a tick takes it. An undecodable scan is therefore reported when it
-//! arrives, whether or not a tick would have taken it, exactly as when every scan was decoded,
-//! and the scan held before it stays held. The other inputs are small and decoded on arrival.
+//! scan is only checked when it arrives ([`messages::locate_scan`]: every length and its
+//! geometry), the bytes of its ranges are copied into a reused buffer (the message borrows the
+//! reader's chunk), and they are decoded when a tick takes the scan. An undecodable scan is
+//! therefore reported when it arrives, whether or not a tick would have taken it, exactly as when
+//! every scan was decoded, and the scan held before it stays held. The other inputs are small
+//! and decoded on arrival.
 
 use std::collections::HashMap;
 
 use crate::inputs::{Input, InputStatus, Ticks};
 use crate::profile::Profile;
+use crate::recording::messages::{Endian, LocatedScan};
 use crate::recording::{
-    Decoded, Encoding, Pose2, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Warning,
+    Decoded, Encoding, Pose2, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Scan, Warning,
     messages,
 };
 
@@ -48,14 +50,15 @@ pub enum SamplingError {
     },
 }
 
+#[derive(Clone)]
 struct Role {
     input: Input,
     ty: RosType,
     encoding: Encoding,
 }
 
-/// Each input's status, and the roles that each recorded topic fills.
-type Resolved = (Vec<(Input, InputStatus)>, HashMap<String, Vec<Role>>);
+/// Each input's status, and the roles that each recorded topic fills (in the order of the inputs).
+type Resolved = (Vec<(Input, InputStatus)>, Vec<(String, Vec<Role>)>);
 
 /// Each input's status against what a recording holds under `profile`, in [`Input::ALL`]
 /// order, before any message is read: which topic fills it, or why none can. `inspect` prints
@@ -67,7 +70,7 @@ pub fn input_statuses(info: &RecordingInfo, profile: &Profile) -> Vec<(Input, In
 /// Settles each input's status against the recording, and which topic fills it.
 fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
     let mut statuses = Vec::new();
-    let mut roles: HashMap<String, Vec<Role>> = HashMap::new();
+    let mut roles: Vec<(String, Vec<Role>)> = Vec::new();
     for input in Input::ALL {
         let status = match profile.topic(input) {
             None if input == Input::Goal && profile.goal.is_some() => InputStatus::FixedGoal,
@@ -76,7 +79,11 @@ fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
                 None => InputStatus::Missing(name.to_owned()),
                 Some(topic) => match (topic.ros_type(), topic.wire()) {
                     (Some(ty), Some(encoding)) if input.accepts(ty) => {
-                        roles.entry(topic.name.clone()).or_default().push(Role { input, ty, encoding });
+                        let role = Role { input, ty, encoding };
+                        match roles.iter_mut().find(|(name, _)| *name == topic.name) {
+                            Some((_, r)) => r.push(role),
+                            None => roles.push((topic.name.clone(), vec![role])),
+                        }
                         InputStatus::Topic(topic.name.clone())
                     }
                     (Some(ty), _) if !input.accepts(ty) => {
@@ -97,44 +104,52 @@ fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
     (statuses, roles)
 }
 
-/// The latest scan's payload, undecoded until a tick takes it. The buffer is reused from scan to
-/// scan, so holding one costs a copy and no allocation.
-#[derive(Default)]
+/// The latest scan, checked but its ranges not decoded, until a tick takes it: its geometry and
+/// the bytes of its ranges, copied into a buffer reused from scan to scan (the message borrows
+/// the reader's chunk), so holding one costs a copy and no allocation.
 struct PendingScan {
-    data: Vec<u8>,
-    /// Whether `data` holds a scan no tick has taken yet.
+    geometry: Scan,
+    ranges: Vec<u8>,
+    endian: Endian,
+    /// Whether it holds a scan no tick has taken yet.
     fresh: bool,
-    encoding: Option<Encoding>,
-    topic: String,
-    t: u64,
 }
 
-/// A [`PendingScan`] taken by a tick.
-struct TakenScan<'a> {
-    data: &'a [u8],
-    encoding: Encoding,
-    topic: &'a str,
-    t: u64,
+impl Default for PendingScan {
+    fn default() -> Self {
+        Self { geometry: Scan::default(), ranges: Vec::new(), endian: Endian::Little, fresh: false }
+    }
 }
 
 impl PendingScan {
-    /// Holds a checked scan's payload in place of the one before.
-    fn hold(&mut self, topic: &str, t: u64, encoding: Encoding, data: &[u8]) {
-        self.data.clear();
-        self.data.extend_from_slice(data);
+    /// Holds a checked scan in place of the one before.
+    fn hold(&mut self, scan: &LocatedScan<'_>) {
+        self.geometry.clone_from(&scan.scan);
+        self.ranges.clear();
+        self.ranges.extend_from_slice(scan.ranges);
+        self.endian = scan.endian;
         self.fresh = true;
-        self.encoding = Some(encoding);
-        if self.topic != topic {
-            self.topic = topic.to_owned();
-        }
-        self.t = t;
     }
 
-    /// The scan to decode, if one arrived since the last take.
-    fn take(&mut self) -> Option<TakenScan<'_>> {
-        let encoding = self.encoding.filter(|_| std::mem::take(&mut self.fresh))?;
-        Some(TakenScan { data: &self.data, encoding, topic: &self.topic, t: self.t })
+    /// The scan, decoded, if one arrived since the last take.
+    fn take(&mut self) -> Option<Scan> {
+        std::mem::take(&mut self.fresh).then(|| Scan {
+            ranges: messages::ranges_from(&self.ranges, self.endian),
+            ..self.geometry.clone()
+        })
     }
+}
+
+/// A mapped topic while a read goes by: the roles it fills and the log time of its last message.
+struct Mapped {
+    roles: Vec<Role>,
+    last_time: Option<u64>,
+}
+
+/// A message as it arrives: decoded, or for a scan, checked and located (see the module doc).
+enum Arrived<'a> {
+    Decoded(Decoded),
+    Scan(LocatedScan<'a>),
 }
 
 /// The zero-order-hold state while the stream goes by.
@@ -150,7 +165,6 @@ struct Sampler<'p> {
     pending_scan: PendingScan,
     held_scan: Option<u32>,
     ticks: Ticks,
-    last_time: HashMap<String, u64>,
     backwards: HashMap<String, (u64, u64)>,
     bad: HashMap<(String, String), (u64, u64)>,
     used: HashMap<Input, u64>,
@@ -183,53 +197,39 @@ impl Sampler<'_> {
         self.ticks.ekf.push(self.ekf);
         self.ticks.raw.push(self.raw);
         self.ticks.goal.push(self.goal.or(self.fixed_goal));
-        if let Some(pending) = self.pending_scan.take() {
-            match messages::decode(RosType::LaserScan, pending.encoding, pending.data) {
-                Ok(Decoded::Scan(scan)) => {
-                    self.ticks.scans.push(scan);
-                    self.held_scan = Some(self.ticks.scans.len() as u32 - 1);
-                }
-                // Neither is met: a pending scan passed `check`, which fails wherever decoding
-                // would, and a LaserScan decodes to a scan. Were one met, the scan would be
-                // reported as one that fails on arrival is, and the scan held before stays held.
-                Ok(_) => {}
-                Err(e) => {
-                    let entry =
-                        self.bad.entry((pending.topic.to_owned(), e.to_string())).or_insert((pending.t, 0));
-                    entry.1 += 1;
-                }
-            }
+        if let Some(scan) = self.pending_scan.take() {
+            self.ticks.scans.push(scan);
+            self.held_scan = Some(self.ticks.scans.len() as u32 - 1);
         }
         self.ticks.scan.push(self.held_scan);
     }
 
-    fn message(&mut self, msg: RawMessage<'_>, roles: &[Role]) {
+    /// Takes one message of a mapped topic: `mapped` is the topic's roles and the log time of
+    /// its last message.
+    fn message(&mut self, msg: RawMessage<'_>, mapped: &mut Mapped) {
         if let Some((_, skipped)) = &mut self.full {
             *skipped += 1;
             return;
         }
         let t = msg.log_time_ns;
         let topic = &msg.topic.name;
-        // Looked up in place: the topic's name is cloned once, not once per message.
-        match self.last_time.get_mut(topic) {
-            Some(last) if t < *last => {
+        match mapped.last_time {
+            Some(last) if t < last => {
                 let entry = self.backwards.entry(topic.clone()).or_insert((t, 0));
                 entry.1 += 1;
                 return;
             }
-            Some(last) => *last = t,
-            None => {
-                self.last_time.insert(topic.clone(), t);
-            }
+            _ => mapped.last_time = Some(t),
         }
+        let roles = &mapped.roles;
         let Some(first) = roles.first() else { return };
-        // A scan is checked now and decoded when a tick takes it (see the module doc).
-        let checked = if first.ty == RosType::LaserScan {
-            messages::check(first.ty, first.encoding, msg.data).map(|()| None)
+        // A scan is checked now and its ranges decoded when a tick takes it (see the module doc).
+        let arrived = if first.ty == RosType::LaserScan {
+            messages::locate_scan(first.encoding, msg.data).map(Arrived::Scan)
         } else {
-            messages::decode(first.ty, first.encoding, msg.data).map(Some)
+            messages::decode(first.ty, first.encoding, msg.data).map(Arrived::Decoded)
         };
-        let mut decoded = match checked {
+        let decoded = match arrived {
             Ok(d) => d,
             Err(e) => {
                 let entry = self.bad.entry((topic.clone(), e.to_string())).or_insert((t, 0));
@@ -252,17 +252,17 @@ impl Sampler<'_> {
         self.ticks.end_ns = self.ticks.end_ns.max(t);
         for role in roles {
             *self.used.entry(role.input).or_default() += 1;
-            match (&role.input, &mut decoded) {
-                (Input::EkfOdometry, Some(Decoded::Odometry(p))) => self.ekf = Some(*p),
-                (Input::RawOdometry, Some(Decoded::Odometry(p))) => self.raw = Some(*p),
-                (Input::Imu, Some(Decoded::Imu { accel_z_m_per_s2 })) => {
+            match (&role.input, &decoded) {
+                (Input::EkfOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.ekf = Some(*p),
+                (Input::RawOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.raw = Some(*p),
+                (Input::Imu, Arrived::Decoded(Decoded::Imu { accel_z_m_per_s2 })) => {
                     self.ticks.imu_accel_z.push((t, *accel_z_m_per_s2))
                 }
-                (Input::Goal, Some(Decoded::Pose(p))) => {
+                (Input::Goal, Arrived::Decoded(Decoded::Pose(p))) => {
                     self.goal = Some([p.x, p.y]);
                     self.ticks.last_goal_ns = Some(t);
                 }
-                (Input::Scan, None) => self.pending_scan.hold(topic, t, role.encoding, msg.data),
+                (Input::Scan, Arrived::Scan(scan)) => self.pending_scan.hold(scan),
                 _ => {}
             }
         }
@@ -346,14 +346,17 @@ pub fn sample(
             pending_scan: PendingScan::default(),
             held_scan: None,
             ticks: Ticks { dt_s: 1.0 / profile.sampling.rate_hz, ..Default::default() },
-            last_time: HashMap::new(),
             backwards: HashMap::new(),
             bad: HashMap::new(),
             used: HashMap::new(),
             full: None,
             path: &info.path,
         };
-        let topics: Vec<&str> = roles.keys().map(String::as_str).collect();
+        let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
+        // Each run starts with no message seen. Five topics at most: found by name, which
+        // costs less than hashing it for every message.
+        let mut mapped: Vec<Mapped> =
+            roles.iter().map(|(_, r)| Mapped { roles: r.clone(), last_time: None }).collect();
         let span = match (info.start_ns, info.end_ns) {
             (Some(a), Some(b)) if b > a => Some((a, (b - a) as f64)),
             _ => None,
@@ -366,8 +369,8 @@ pub fn sample(
             {
                 progress((msg.log_time_ns.saturating_sub(a) as f64 / span).min(1.0));
             }
-            if let Some(r) = roles.get(&msg.topic.name) {
-                sampler.message(msg, r);
+            if let Some(i) = roles.iter().position(|(name, _)| *name == msg.topic.name) {
+                sampler.message(msg, &mut mapped[i]);
             }
         })?;
         sampler.ticks.warnings.extend(outcome.warnings);
@@ -380,7 +383,7 @@ pub fn sample(
     }
     progress(1.0);
     if ticks.end_ns == 0 && ticks.is_empty() {
-        let topics: Vec<&str> = roles.keys().map(String::as_str).collect();
+        let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
         return Err(SamplingError::Empty { path: info.path.clone(), topics: topics.join(", ") });
     }
     Ok(ticks)

@@ -9,7 +9,7 @@ use std::marker::PhantomData;
 
 use serde::{Deserialize, Serialize};
 
-use super::{DecodeError, Header2, Wire};
+use super::{DecodeError, Endian, Header2, Wire};
 
 /// The byte order a CDR payload's encapsulation header names.
 pub(super) enum Order {
@@ -35,9 +35,24 @@ pub(super) fn split(data: &[u8]) -> Result<(Order, &[u8]), DecodeError> {
 /// CDR in byte order `BO`, for [`super::reduce`].
 pub(super) struct Cdr<BO>(PhantomData<BO>);
 
-impl<BO: byteorder::ByteOrder> Wire for Cdr<BO> {
+/// The two byte orders a CDR payload may be in, each with its [`Endian`].
+pub(super) trait CdrOrder: byteorder::ByteOrder {
+    /// The order as a value.
+    const ENDIAN: Endian;
+}
+
+impl CdrOrder for byteorder::BigEndian {
+    const ENDIAN: Endian = Endian::Big;
+}
+
+impl CdrOrder for byteorder::LittleEndian {
+    const ENDIAN: Endian = Endian::Little;
+}
+
+impl<BO: CdrOrder> Wire for Cdr<BO> {
     type Header = Header2;
     type Order = BO;
+    const ENDIAN: Endian = BO::ENDIAN;
     const ALIGNED: bool = true;
 
     fn read_prefix<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError> {

@@ -11,12 +11,14 @@
 //! checked against the bytes that remain before anything is allocated), so a corrupt length can
 //! fail a message but never size an allocation. A scan's ranges, the one large field, are not
 //! read through serde one `f32` at a time: their `float32[]` is located in the payload and copied
-//! in one go ([`byteorder::ByteOrder::read_f32_into`]), and [`check`] validates a scan without
-//! copying them at all.
+//! in one go ([`byteorder::ByteOrder::read_f32_into`]), and [`locate_scan`] checks a scan without
+//! copying them at all. The other types are a header and then fixed blocks of `float64`: the
+//! header is read through serde, the block is checked whole and only the values kept are read.
 
 mod cdr;
 mod ros1;
 
+use byteorder::ByteOrder as _;
 use serde::{Deserialize, Serialize};
 
 /// The message types a profile role can be filled with.
@@ -347,36 +349,73 @@ fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
 
 /// Decodes one payload of type `ty` in `encoding`, reduced to what the engine keeps.
 pub fn decode(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<Decoded, DecodeError> {
-    reduce_in(encoding, ty, data, Ranges::Copy)
+    dispatch!(encoding, data, |W| reduce::<W>(ty, data))
 }
 
-/// Whether [`decode`] would succeed, at less cost: a scan's ranges are located and their length
-/// checked, but not copied. For the sampler, which holds a scan's payload until a tick takes it
-/// but must report an undecodable one when it arrives.
-pub fn check(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<(), DecodeError> {
-    reduce_in(encoding, ty, data, Ranges::Skip).map(drop)
+/// The byte order of a payload's numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endian {
+    /// Most significant byte first (CDR_BE).
+    Big,
+    /// Least significant byte first (CDR_LE, ROS 1).
+    Little,
 }
 
-/// Whether a scan's ranges are copied out ([`decode`]) or only located ([`check`]).
-#[derive(Clone, Copy, PartialEq)]
-enum Ranges {
-    Copy,
-    Skip,
+/// A LaserScan checked whole (every length, the geometry finite) with its ranges located in
+/// the payload but not copied out: what the sampler holds until a tick takes the scan.
+#[derive(Debug, Clone)]
+pub struct LocatedScan<'a> {
+    /// The geometry, with no ranges.
+    pub scan: Scan,
+    /// The ranges' `float32` bytes, in `endian`.
+    pub ranges: &'a [u8],
+    /// Their byte order.
+    pub endian: Endian,
 }
 
-/// The dispatch on the encoding (and for CDR, on the byte order its header names).
-fn reduce_in(encoding: Encoding, ty: RosType, data: &[u8], ranges: Ranges) -> Result<Decoded, DecodeError> {
-    match encoding {
-        Encoding::Cdr => match cdr::split(data)? {
-            (cdr::Order::Big, body) => reduce::<cdr::Cdr<byteorder::BigEndian>>(ty, body, ranges),
-            (cdr::Order::Little, body) => reduce::<cdr::Cdr<byteorder::LittleEndian>>(ty, body, ranges),
-        },
-        Encoding::Ros1 => reduce::<ros1::Ros1>(ty, data, ranges),
+/// Checks a LaserScan payload as [`decode`] does and locates its ranges, without copying them:
+/// it fails exactly where [`decode`] would.
+pub fn locate_scan(encoding: Encoding, data: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
+    dispatch!(encoding, data, |W| locate::<W>(data))
+}
+
+/// A scan's ranges from their bytes ([`LocatedScan::ranges`]), in one bulk copy.
+pub fn ranges_from(bytes: &[u8], endian: Endian) -> Vec<f32> {
+    let mut out = vec![0f32; bytes.len() / 4];
+    let bytes = &bytes[..out.len() * 4];
+    match endian {
+        Endian::Big => byteorder::BigEndian::read_f32_into(bytes, &mut out),
+        Endian::Little => byteorder::LittleEndian::read_f32_into(bytes, &mut out),
     }
+    out
 }
+
+/// Runs `$f` on the body of `$data` with `W` the payload's wire format: the encoding's, and for
+/// CDR the byte order its encapsulation header names. (A macro: a closure cannot be generic.)
+macro_rules! dispatch {
+    ($encoding:expr, $data:ident, |$w:ident| $f:expr) => {
+        match $encoding {
+            Encoding::Cdr => match cdr::split($data)? {
+                (cdr::Order::Big, $data) => {
+                    type $w = cdr::Cdr<byteorder::BigEndian>;
+                    $f
+                }
+                (cdr::Order::Little, $data) => {
+                    type $w = cdr::Cdr<byteorder::LittleEndian>;
+                    $f
+                }
+            },
+            Encoding::Ros1 => {
+                type $w = ros1::Ros1;
+                $f
+            }
+        }
+    };
+}
+use dispatch;
 
 /// A wire format: how a header looks, how a type is read from bytes, and how primitives are
-/// laid out (for the ranges, which are read without serde).
+/// laid out (for the fixed blocks of numbers and the ranges, which are read without serde).
 ///
 /// The message structs above are shared by both encodings; only the header differs (ROS 1 has
 /// `seq`), so one [`reduce`] serves both.
@@ -385,15 +424,13 @@ pub(crate) trait Wire {
     type Header: for<'de> Deserialize<'de>;
     /// The byte order of numbers.
     type Order: byteorder::ByteOrder;
+    /// The same, as a value.
+    const ENDIAN: Endian;
     /// Whether a primitive is aligned to its size from the start of the body (CDR) or packed
     /// (ROS 1).
     const ALIGNED: bool;
     /// Reads a `T` from the start of `body`; gives it with the bytes it took (padding included).
     fn read_prefix<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError>;
-}
-
-fn read<'a, W: Wire, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
-    W::read_prefix(body).map(|(value, _)| value)
 }
 
 /// `sensor_msgs/LaserScan` up to its two sequences: what serde reads of a scan. Every field is
@@ -409,6 +446,14 @@ struct ScanHead<H> {
     scan_time: f32,
     range_min: f32,
     range_max: f32,
+}
+
+/// `nav_msgs/Odometry` up to its numbers: header and child frame id.
+#[derive(Deserialize)]
+#[allow(dead_code)]
+struct OdometryHead<H> {
+    header: H,
+    child_frame_id: String,
 }
 
 /// The bytes of the `float32[]` whose length prefix is at (or, aligned, after) byte `at` of
@@ -432,9 +477,35 @@ fn float32_seq<W: Wire>(body: &[u8], at: usize) -> Result<(&[u8], usize), Decode
     Ok((&body[start..start + 4 * n], start + 4 * n))
 }
 
-fn reduce_scan<W: Wire>(body: &[u8], ranges: Ranges) -> Result<Scan, DecodeError> {
+/// The `n` consecutive `float64` (fixed arrays and structs of them: a pose, a covariance) at
+/// (or, aligned, after) byte `at` of `body`, checked to be there whole; `get(i)` reads the i-th.
+fn float64_block<W: Wire>(
+    body: &[u8],
+    at: usize,
+    n: usize,
+) -> Result<impl Fn(usize) -> f64 + '_, DecodeError> {
+    let at = if W::ALIGNED { at.next_multiple_of(8) } else { at };
+    let Some(block) = body.get(at..).and_then(|b| b.get(..8 * n)) else {
+        return Err(DecodeError::Truncated(format!(
+            "{n} float64 at byte {at} with {} byte(s) left",
+            body.len().saturating_sub(at)
+        )));
+    };
+    Ok(move |i: usize| <W::Order as byteorder::ByteOrder>::read_f64(&block[8 * i..]))
+}
+
+/// A planar pose from a `geometry_msgs/Pose` block (position x, y, z; orientation x, y, z, w).
+fn pose_from(get: impl Fn(usize) -> f64, what: &'static str) -> Result<Pose2, DecodeError> {
+    let pose = Pose {
+        position: Vector3 { x: get(0), y: get(1), z: get(2) },
+        orientation: Quaternion { x: get(3), y: get(4), z: get(5), w: get(6) },
+    };
+    planar(&pose, what)
+}
+
+fn locate<W: Wire>(body: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
     let (s, used): (ScanHead<W::Header>, usize) = W::read_prefix(body)?;
-    let (range_bytes, next) = float32_seq::<W>(body, used)?;
+    let (ranges, next) = float32_seq::<W>(body, used)?;
     // The intensities are not kept, but a scan cut inside them is as broken as any other.
     float32_seq::<W>(body, next)?;
     for (v, name) in [
@@ -447,45 +518,50 @@ fn reduce_scan<W: Wire>(body: &[u8], ranges: Ranges) -> Result<Scan, DecodeError
             return Err(DecodeError::NonFinite(name));
         }
     }
-    let ranges = match ranges {
-        Ranges::Copy => {
-            let mut out = vec![0f32; range_bytes.len() / 4];
-            <W::Order as byteorder::ByteOrder>::read_f32_into(range_bytes, &mut out);
-            out
-        }
-        Ranges::Skip => Vec::new(),
-    };
-    Ok(Scan {
+    let scan = Scan {
         angle_min: s.angle_min,
         angle_increment: s.angle_increment,
         range_min: s.range_min,
         range_max: s.range_max,
-        ranges,
-    })
+        ranges: Vec::new(),
+    };
+    Ok(LocatedScan { scan, ranges, endian: W::ENDIAN })
 }
 
-/// Reads a message of type `ty` in wire format `W` and reduces it to [`Decoded`].
-fn reduce<W: Wire>(ty: RosType, body: &[u8], ranges: Ranges) -> Result<Decoded, DecodeError> {
+/// Reads a message of type `ty` in wire format `W` and reduces it to [`Decoded`]. After the
+/// header (and the odometry's child frame id) every type but the scan is a fixed block of
+/// `float64`, so that block is checked whole and only the values kept are read.
+fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
+    // Pose (7), then for a covariance and a twist with its covariance: 36, 6 + 36.
+    const POSE: usize = 7;
+    const COV: usize = 36;
     match ty {
         RosType::Odometry => {
-            let odom: Odometry<W::Header> = read::<W, _>(body)?;
-            Ok(Decoded::Odometry(planar(&odom.pose.pose, "pose")?))
+            let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
+            let get = float64_block::<W>(body, used, POSE + COV + 6 + COV)?;
+            Ok(Decoded::Odometry(pose_from(get, "pose")?))
         }
         RosType::Imu => {
-            let z = read::<W, Imu<W::Header>>(body)?.linear_acceleration.z;
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            // Orientation (4) and its covariance (9), angular velocity (3) and its covariance
+            // (9), linear acceleration (3) and its covariance (9): z is the 28th.
+            let z = float64_block::<W>(body, used, 4 + 9 + 3 + 9 + 3 + 9)?(4 + 9 + 3 + 9 + 2);
             if !z.is_finite() {
                 return Err(DecodeError::NonFinite("linear_acceleration.z"));
             }
             Ok(Decoded::Imu { accel_z_m_per_s2: z })
         }
-        RosType::LaserScan => reduce_scan::<W>(body, ranges).map(Decoded::Scan),
         RosType::PoseStamped => {
-            let pose: PoseStamped<W::Header> = read::<W, _>(body)?;
-            Ok(Decoded::Pose(planar(&pose.pose, "pose")?))
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            Ok(Decoded::Pose(pose_from(float64_block::<W>(body, used, POSE)?, "pose")?))
         }
         RosType::PoseWithCovarianceStamped => {
-            let pose: PoseWithCovarianceStamped<W::Header> = read::<W, _>(body)?;
-            Ok(Decoded::Pose(planar(&pose.pose.pose, "pose")?))
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            Ok(Decoded::Pose(pose_from(float64_block::<W>(body, used, POSE + COV)?, "pose")?))
+        }
+        RosType::LaserScan => {
+            let located = locate::<W>(body)?;
+            Ok(Decoded::Scan(Scan { ranges: ranges_from(located.ranges, located.endian), ..located.scan }))
         }
     }
 }

@@ -15,7 +15,7 @@ use std::fmt;
 use serde::de::{self, DeserializeSeed, SeqAccess, Visitor};
 use serde::ser::{self, Serialize};
 
-use super::{DecodeError, Header1, Wire};
+use super::{DecodeError, Endian, Header1, Wire};
 
 /// Serialises a message in the ROS 1 wire format (no length prefix, as bags store it).
 pub(super) fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, Error> {
@@ -30,6 +30,7 @@ pub(super) struct Ros1;
 impl Wire for Ros1 {
     type Header = Header1;
     type Order = byteorder::LittleEndian;
+    const ENDIAN: Endian = Endian::Little;
     const ALIGNED: bool = false;
 
     fn read_prefix<'a, T: de::Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError> {

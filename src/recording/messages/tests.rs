@@ -75,6 +75,11 @@ fn per_element<W: Wire>(body: &[u8]) -> Result<Vec<f32>, DecodeError> {
     read::<W, LaserScan<W::Header>>(body).map(|s| s.ranges)
 }
 
+/// A whole message through serde, as the reader read every type before.
+fn read<'a, W: Wire, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
+    W::read_prefix(body).map(|(value, _)| value)
+}
+
 #[test]
 fn the_bulk_copy_of_the_ranges_matches_serde_one_f32_at_a_time() {
     use byteorder::{BigEndian, LittleEndian};
@@ -132,12 +137,12 @@ fn the_bulk_copy_of_the_ranges_matches_serde_one_f32_at_a_time() {
             let bits = |v: &[f32]| v.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&new.ranges), bits(&old_ranges), "case {case} {encoding:?}");
             assert_eq!((new.angle_min, new.range_max), (-1.5, 25.0));
-            assert_eq!(check(RosType::LaserScan, encoding, bytes), Ok(()));
+            assert!(locate_scan(encoding, bytes).is_ok());
             // Cut anywhere, both refuse it (the payload ends with the intensities).
             let cut = rng.random_range(4..bytes.len());
             assert!(old(&bytes[..cut]).is_err(), "case {case} {encoding:?} cut {cut}");
             assert!(decode(RosType::LaserScan, encoding, &bytes[..cut]).is_err(), "case {case} cut {cut}");
-            assert!(check(RosType::LaserScan, encoding, &bytes[..cut]).is_err(), "case {case} cut {cut}");
+            assert!(locate_scan(encoding, &bytes[..cut]).is_err(), "case {case} cut {cut}");
         }
     }
 }
@@ -147,4 +152,115 @@ fn type_names_are_recognised_in_both_spellings() {
     assert_eq!(RosType::from_name("nav_msgs/Odometry"), Some(RosType::Odometry));
     assert_eq!(RosType::from_name("nav_msgs/msg/Odometry"), Some(RosType::Odometry));
     assert_eq!(RosType::from_name("std_msgs/msg/String"), None);
+}
+
+/// The reduction as it was, every type read whole through serde.
+fn old_reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
+    Ok(match ty {
+        RosType::Odometry => {
+            Decoded::Odometry(planar(&read::<W, Odometry<W::Header>>(body)?.pose.pose, "pose")?)
+        }
+        RosType::Imu => {
+            let z = read::<W, Imu<W::Header>>(body)?.linear_acceleration.z;
+            if !z.is_finite() {
+                return Err(DecodeError::NonFinite("linear_acceleration.z"));
+            }
+            Decoded::Imu { accel_z_m_per_s2: z }
+        }
+        RosType::PoseStamped => {
+            Decoded::Pose(planar(&read::<W, PoseStamped<W::Header>>(body)?.pose, "pose")?)
+        }
+        RosType::PoseWithCovarianceStamped => {
+            Decoded::Pose(planar(&read::<W, PoseWithCovarianceStamped<W::Header>>(body)?.pose.pose, "pose")?)
+        }
+        RosType::LaserScan => unreachable!("compared in the test above"),
+    })
+}
+
+#[test]
+fn the_fixed_blocks_read_as_serde_reads_the_whole_message() {
+    use byteorder::{BigEndian, LittleEndian};
+    use rand::{Rng as _, SeedableRng as _};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+    for case in 0..300 {
+        let mut v = || if rng.random_range(0..20) == 0 { f64::NAN } else { rng.random_range(-50.0..50.0) };
+        let pose = Pose {
+            position: Vector3 { x: v(), y: v(), z: v() },
+            orientation: Quaternion { x: v() / 50.0, y: v() / 50.0, z: v() / 50.0, w: 1.0 },
+        };
+        let (z, cov) = (v(), v());
+        let names = ["", "o", "od", "odo", "odom", "base_link", "map"];
+        let frame_id = names[case % names.len()].to_owned();
+        let child = names[(case / 7) % names.len()].to_owned();
+        let h2 = Header2 { stamp: Time2 { sec: 1, nanosec: 2 }, frame_id: frame_id.clone() };
+        let h1 = Header1 { seq: 3, secs: 1, nsecs: 2, frame_id };
+        let mut odom2 = Odometry { header: h2.clone(), child_frame_id: child.clone(), ..Default::default() };
+        odom2.pose.pose = pose;
+        odom2.twist.covariance[5][5] = cov;
+        let mut odom1 = Odometry { header: h1.clone(), child_frame_id: child, ..Default::default() };
+        odom1.pose.pose = pose;
+        let mut imu2 = Imu { header: h2.clone(), ..Default::default() };
+        imu2.linear_acceleration.z = z;
+        imu2.linear_acceleration_covariance[8] = cov;
+        let mut imu1 = Imu { header: h1.clone(), ..Default::default() };
+        imu1.linear_acceleration.z = z;
+        let goal2 = PoseStamped { header: h2.clone(), pose };
+        let goal1 = PoseStamped { header: h1.clone(), pose };
+        let mut amcl2 = PoseWithCovarianceStamped { header: h2, ..Default::default() };
+        amcl2.pose.pose = pose;
+        let mut amcl1 = PoseWithCovarianceStamped { header: h1, ..Default::default() };
+        amcl1.pose.pose = pose;
+        let messages: [(RosType, [Vec<u8>; 3]); 4] = [
+            (
+                RosType::Odometry,
+                [
+                    cdr::encode(&odom2, cdr::Order::Little),
+                    cdr::encode(&odom2, cdr::Order::Big),
+                    encode_ros1(&odom1),
+                ],
+            ),
+            (
+                RosType::Imu,
+                [
+                    cdr::encode(&imu2, cdr::Order::Little),
+                    cdr::encode(&imu2, cdr::Order::Big),
+                    encode_ros1(&imu1),
+                ],
+            ),
+            (
+                RosType::PoseStamped,
+                [
+                    cdr::encode(&goal2, cdr::Order::Little),
+                    cdr::encode(&goal2, cdr::Order::Big),
+                    encode_ros1(&goal1),
+                ],
+            ),
+            (
+                RosType::PoseWithCovarianceStamped,
+                [
+                    cdr::encode(&amcl2, cdr::Order::Little),
+                    cdr::encode(&amcl2, cdr::Order::Big),
+                    encode_ros1(&amcl1),
+                ],
+            ),
+        ];
+        for (ty, [le, be, r1]) in messages {
+            let wires: [(Encoding, &Vec<u8>, fn(RosType, &[u8]) -> Result<Decoded, DecodeError>); 3] = [
+                (Encoding::Cdr, &le, |ty, b| old_reduce::<cdr::Cdr<LittleEndian>>(ty, &b[4..])),
+                (Encoding::Cdr, &be, |ty, b| old_reduce::<cdr::Cdr<BigEndian>>(ty, &b[4..])),
+                (Encoding::Ros1, &r1, old_reduce::<ros1::Ros1>),
+            ];
+            for (encoding, bytes, old) in wires {
+                let (new, was) = (decode(ty, encoding, bytes), old(ty, bytes));
+                match (&new, &was) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, b, "case {case} {ty:?} {encoding:?}"),
+                    (Err(DecodeError::NonFinite(a)), Err(DecodeError::NonFinite(b))) => assert_eq!(a, b),
+                    _ => panic!("case {case} {ty:?} {encoding:?}: {new:?} against {was:?}"),
+                }
+                let cut = rng.random_range(4..bytes.len());
+                assert!(decode(ty, encoding, &bytes[..cut]).is_err(), "case {case} {ty:?} cut {cut}");
+                assert!(old(ty, &bytes[..cut]).is_err(), "case {case} {ty:?} cut {cut}");
+            }
+        }
+    }
 }
