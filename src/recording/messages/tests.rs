@@ -69,6 +69,12 @@ fn a_nan_goal_is_refused() {
     );
 }
 
+/// How a payload's ranges were read before, for each wire.
+type RangesOf = fn(&[u8]) -> Result<Vec<f32>, DecodeError>;
+
+/// How a payload was reduced before, for each wire.
+type ReduceOf = fn(RosType, &[u8]) -> Result<Decoded, DecodeError>;
+
 /// The ranges as the reader read them before the bulk copy: the whole `LaserScan` through
 /// serde, one `f32` at a time.
 fn per_element<W: Wire>(body: &[u8]) -> Result<Vec<f32>, DecodeError> {
@@ -123,7 +129,7 @@ fn the_bulk_copy_of_the_ranges_matches_serde_one_f32_at_a_time() {
         let le = cdr::encode(&scan, cdr::Order::Little);
         let be = cdr::encode(&scan, cdr::Order::Big);
         let r1 = encode_ros1(&ros1);
-        let old: [fn(&[u8]) -> Result<Vec<f32>, DecodeError>; 3] = [
+        let old: [RangesOf; 3] = [
             |b| per_element::<cdr::Cdr<LittleEndian>>(&b[4..]),
             |b| per_element::<cdr::Cdr<BigEndian>>(&b[4..]),
             per_element::<ros1::Ros1>,
@@ -177,6 +183,11 @@ fn old_reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError>
     })
 }
 
+/// A message in CDR little and big endian (from its ROS 2 form) and in ROS 1 (from its ROS 1 form).
+fn three_wires<A: Serialize, B: Serialize>(ros2: &A, ros1: &B) -> [Vec<u8>; 3] {
+    [cdr::encode(ros2, cdr::Order::Little), cdr::encode(ros2, cdr::Order::Big), encode_ros1(ros1)]
+}
+
 #[test]
 fn the_fixed_blocks_read_as_serde_reads_the_whole_message() {
     use byteorder::{BigEndian, LittleEndian};
@@ -210,42 +221,14 @@ fn the_fixed_blocks_read_as_serde_reads_the_whole_message() {
         amcl2.pose.pose = pose;
         let mut amcl1 = PoseWithCovarianceStamped { header: h1, ..Default::default() };
         amcl1.pose.pose = pose;
-        let messages: [(RosType, [Vec<u8>; 3]); 4] = [
-            (
-                RosType::Odometry,
-                [
-                    cdr::encode(&odom2, cdr::Order::Little),
-                    cdr::encode(&odom2, cdr::Order::Big),
-                    encode_ros1(&odom1),
-                ],
-            ),
-            (
-                RosType::Imu,
-                [
-                    cdr::encode(&imu2, cdr::Order::Little),
-                    cdr::encode(&imu2, cdr::Order::Big),
-                    encode_ros1(&imu1),
-                ],
-            ),
-            (
-                RosType::PoseStamped,
-                [
-                    cdr::encode(&goal2, cdr::Order::Little),
-                    cdr::encode(&goal2, cdr::Order::Big),
-                    encode_ros1(&goal1),
-                ],
-            ),
-            (
-                RosType::PoseWithCovarianceStamped,
-                [
-                    cdr::encode(&amcl2, cdr::Order::Little),
-                    cdr::encode(&amcl2, cdr::Order::Big),
-                    encode_ros1(&amcl1),
-                ],
-            ),
+        let messages = [
+            (RosType::Odometry, three_wires(&odom2, &odom1)),
+            (RosType::Imu, three_wires(&imu2, &imu1)),
+            (RosType::PoseStamped, three_wires(&goal2, &goal1)),
+            (RosType::PoseWithCovarianceStamped, three_wires(&amcl2, &amcl1)),
         ];
         for (ty, [le, be, r1]) in messages {
-            let wires: [(Encoding, &Vec<u8>, fn(RosType, &[u8]) -> Result<Decoded, DecodeError>); 3] = [
+            let wires: [(Encoding, &Vec<u8>, ReduceOf); 3] = [
                 (Encoding::Cdr, &le, |ty, b| old_reduce::<cdr::Cdr<LittleEndian>>(ty, &b[4..])),
                 (Encoding::Cdr, &be, |ty, b| old_reduce::<cdr::Cdr<BigEndian>>(ty, &b[4..])),
                 (Encoding::Ros1, &r1, old_reduce::<ros1::Ros1>),
