@@ -4,6 +4,11 @@
 //! [`Ticks`](robot_vitals::inputs::Ticks). Reported twice: as MB/s of the file and as
 //! messages/s on the mapped topics.
 //!
+//! Two more groups put that in context: `decompress_only`, the physical limit of a read (every
+//! chunk of the file decompressed and its records walked, no message decoded: `Recording::read`
+//! of every topic with a sink that does nothing), and `analyze_1hz`, what `robot-vitals analyze`
+//! does with the husky profile as shipped (1 Hz, the paper's rate): open, sample, analyse.
+//!
 //! The recording (~69 MB) is simulated once into `$TMPDIR/robot-vitals-bench/patrol_1h.mcap`
 //! and reused from there; delete it to regenerate it.
 
@@ -11,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use robot_vitals::analysis::analyse_file;
 use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording;
@@ -74,6 +80,32 @@ fn bench(c: &mut Criterion) {
     elements.throughput(Throughput::Elements(messages));
     elements.bench_function("patrol_1h_10hz", |b| b.iter(|| read_to_ticks(&path, &profile)));
     elements.finish();
+
+    // Every chunk decompressed, nothing decoded: no read of this file can be faster than this.
+    let all: Vec<&str> = info.topics.iter().map(|t| t.name.as_str()).collect();
+    let mut limit = c.benchmark_group("decompress_only");
+    limit.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    limit.throughput(Throughput::Bytes(size));
+    limit.bench_function("patrol_1h", |b| {
+        b.iter(|| {
+            let mut recording = recording::open(&path).expect("open the patrol");
+            let mut n = 0u64;
+            recording.read(&all, &mut |_| n += 1).expect("read the patrol");
+            n
+        })
+    });
+    limit.finish();
+
+    // `analyze` at the husky profile's own rate: read, sample and every vital.
+    let husky = Profile::built_in("husky").expect("husky");
+    assert_eq!(husky.sampling.rate_hz, 1.0);
+    let mut analyze = c.benchmark_group("analyze_1hz");
+    analyze.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    analyze.throughput(Throughput::Bytes(size));
+    analyze.bench_function("patrol_1h", |b| {
+        b.iter(|| analyse_file(&path, &husky, &mut |_| {}).expect("analyse the patrol").1.len())
+    });
+    analyze.finish();
 }
 
 criterion_group!(benches, bench);
