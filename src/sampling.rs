@@ -8,14 +8,25 @@
 //!
 //! What is kept is what the vitals need and no more: poses per tick, the IMU's z acceleration
 //! per message (a few bytes each, for the jerk window), and one scan per tick (the latest at or
-//! before it; scans between ticks are dropped as they are decoded).
+//! before it).
+//!
+//! What is decoded is no more than that either. A scan is the one large message, and at the
+//! paper's 1 Hz with a 10 Hz laser nine scans in ten are replaced before a tick takes them: so a
+//! scan is only checked when it arrives ([`messages::locate_scan`]: every length and its
+//! geometry), the bytes of its ranges are copied into a reused buffer (the message borrows the
+//! reader's chunk), and they are decoded when a tick takes the scan. An undecodable scan is
+//! therefore reported when it arrives, whether or not a tick would have taken it, exactly as when
+//! every scan was decoded, and the scan held before it stays held. The other inputs are small
+//! and decoded on arrival.
 
 use std::collections::HashMap;
 
 use crate::inputs::{Input, InputStatus, Ticks};
 use crate::profile::Profile;
+use crate::recording::messages::{Endian, LocatedScan};
 use crate::recording::{
-    Decoded, Pose2, RawMessage, Recording, RecordingError, RosType, Scan, Warning, messages,
+    Decoded, Encoding, Pose2, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Scan, Warning,
+    messages,
 };
 
 /// Most ticks a grid may have: 2^20, twelve days at 1 Hz. A longer grid is far more often a log
@@ -30,29 +41,36 @@ pub enum SamplingError {
     #[error(transparent)]
     Recording(#[from] RecordingError),
     /// Nothing on the mapped topics.
-    #[error("{path}: no message on any topic the profile maps ({topics})")]
+    #[error("{}: no message on any topic the profile maps ({topics})", path.display())]
     Empty {
         /// The recording.
-        path: String,
+        path: std::path::PathBuf,
         /// The mapped topics.
         topics: String,
     },
 }
 
+#[derive(Clone)]
 struct Role {
     input: Input,
     ty: RosType,
-    encoding: crate::recording::Encoding,
+    encoding: Encoding,
 }
 
-/// Each input's status, and the roles that each recorded topic fills.
-type Resolved = (Vec<(Input, InputStatus)>, HashMap<String, Vec<Role>>);
+/// Each input's status, and the roles that each recorded topic fills (in the order of the inputs).
+type Resolved = (Vec<(Input, InputStatus)>, Vec<(String, Vec<Role>)>);
+
+/// Each input's status against what a recording holds under `profile`, in [`Input::ALL`]
+/// order, before any message is read: which topic fills it, or why none can. `inspect` prints
+/// these; [`sample`] starts from them (and then says which topics gave no usable message).
+pub fn input_statuses(info: &RecordingInfo, profile: &Profile) -> Vec<(Input, InputStatus)> {
+    resolve(info, profile).0
+}
 
 /// Settles each input's status against the recording, and which topic fills it.
-fn resolve(recording: &dyn Recording, profile: &Profile) -> Resolved {
-    let info = recording.info();
+fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
     let mut statuses = Vec::new();
-    let mut roles: HashMap<String, Vec<Role>> = HashMap::new();
+    let mut roles: Vec<(String, Vec<Role>)> = Vec::new();
     for input in Input::ALL {
         let status = match profile.topic(input) {
             None if input == Input::Goal && profile.goal.is_some() => InputStatus::FixedGoal,
@@ -61,7 +79,11 @@ fn resolve(recording: &dyn Recording, profile: &Profile) -> Resolved {
                 None => InputStatus::Missing(name.to_owned()),
                 Some(topic) => match (topic.ros_type(), topic.wire()) {
                     (Some(ty), Some(encoding)) if input.accepts(ty) => {
-                        roles.entry(topic.name.clone()).or_default().push(Role { input, ty, encoding });
+                        let role = Role { input, ty, encoding };
+                        match roles.iter_mut().find(|(name, _)| *name == topic.name) {
+                            Some((_, r)) => r.push(role),
+                            None => roles.push((topic.name.clone(), vec![role])),
+                        }
                         InputStatus::Topic(topic.name.clone())
                     }
                     (Some(ty), _) if !input.accepts(ty) => {
@@ -82,6 +104,54 @@ fn resolve(recording: &dyn Recording, profile: &Profile) -> Resolved {
     (statuses, roles)
 }
 
+/// The latest scan, checked but its ranges not decoded, until a tick takes it: its geometry and
+/// the bytes of its ranges, copied into a buffer reused from scan to scan (the message borrows
+/// the reader's chunk), so holding one costs a copy and no allocation.
+struct PendingScan {
+    geometry: Scan,
+    ranges: Vec<u8>,
+    endian: Endian,
+    /// Whether it holds a scan no tick has taken yet.
+    fresh: bool,
+}
+
+impl Default for PendingScan {
+    fn default() -> Self {
+        Self { geometry: Scan::default(), ranges: Vec::new(), endian: Endian::Little, fresh: false }
+    }
+}
+
+impl PendingScan {
+    /// Holds a checked scan in place of the one before.
+    fn hold(&mut self, scan: &LocatedScan<'_>) {
+        self.geometry.clone_from(&scan.scan);
+        self.ranges.clear();
+        self.ranges.extend_from_slice(scan.ranges);
+        self.endian = scan.endian;
+        self.fresh = true;
+    }
+
+    /// The scan, decoded, if one arrived since the last take.
+    fn take(&mut self) -> Option<Scan> {
+        std::mem::take(&mut self.fresh).then(|| Scan {
+            ranges: messages::ranges_from(&self.ranges, self.endian),
+            ..self.geometry.clone()
+        })
+    }
+}
+
+/// A mapped topic while a read goes by: the roles it fills and the log time of its last message.
+struct Mapped {
+    roles: Vec<Role>,
+    last_time: Option<u64>,
+}
+
+/// A message as it arrives: decoded, or for a scan, checked and located (see the module doc).
+enum Arrived<'a> {
+    Decoded(Decoded),
+    Scan(LocatedScan<'a>),
+}
+
 /// The zero-order-hold state while the stream goes by.
 struct Sampler<'p> {
     dt_ns: f64,
@@ -91,11 +161,10 @@ struct Sampler<'p> {
     ekf: Option<Pose2>,
     raw: Option<Pose2>,
     goal: Option<[f64; 2]>,
-    /// The latest scan, not yet held by a tick.
-    pending_scan: Option<Scan>,
+    /// The latest scan, checked but not decoded, not yet held by a tick.
+    pending_scan: PendingScan,
     held_scan: Option<u32>,
     ticks: Ticks,
-    last_time: HashMap<String, u64>,
     backwards: HashMap<String, (u64, u64)>,
     bad: HashMap<(String, String), (u64, u64)>,
     used: HashMap<Input, u64>,
@@ -128,36 +197,39 @@ impl Sampler<'_> {
         self.ticks.ekf.push(self.ekf);
         self.ticks.raw.push(self.raw);
         self.ticks.goal.push(self.goal.or(self.fixed_goal));
-        if let Some(mut scan) = self.pending_scan.take() {
-            // The decoder's vector grew by doubling; a held scan keeps only its ranges.
-            scan.ranges.shrink_to_fit();
+        if let Some(scan) = self.pending_scan.take() {
             self.ticks.scans.push(scan);
             self.held_scan = Some(self.ticks.scans.len() as u32 - 1);
         }
         self.ticks.scan.push(self.held_scan);
     }
 
-    fn message(&mut self, msg: RawMessage<'_>, roles: &[Role]) {
+    /// Takes one message of a mapped topic: `mapped` is the topic's roles and the log time of
+    /// its last message.
+    fn message(&mut self, msg: RawMessage<'_>, mapped: &mut Mapped) {
         if let Some((_, skipped)) = &mut self.full {
             *skipped += 1;
             return;
         }
         let t = msg.log_time_ns;
         let topic = &msg.topic.name;
-        // Looked up in place: the topic's name is cloned once, not once per message.
-        match self.last_time.get_mut(topic) {
-            Some(last) if t < *last => {
+        match mapped.last_time {
+            Some(last) if t < last => {
                 let entry = self.backwards.entry(topic.clone()).or_insert((t, 0));
                 entry.1 += 1;
                 return;
             }
-            Some(last) => *last = t,
-            None => {
-                self.last_time.insert(topic.clone(), t);
-            }
+            _ => mapped.last_time = Some(t),
         }
+        let roles = &mapped.roles;
         let Some(first) = roles.first() else { return };
-        let mut decoded = match messages::decode(first.ty, first.encoding, msg.data) {
+        // A scan is checked now and its ranges decoded when a tick takes it (see the module doc).
+        let arrived = if first.ty == RosType::LaserScan {
+            messages::locate_scan(first.encoding, msg.data).map(Arrived::Scan)
+        } else {
+            messages::decode(first.ty, first.encoding, msg.data).map(Arrived::Decoded)
+        };
+        let decoded = match arrived {
             Ok(d) => d,
             Err(e) => {
                 let entry = self.bad.entry((topic.clone(), e.to_string())).or_insert((t, 0));
@@ -180,20 +252,17 @@ impl Sampler<'_> {
         self.ticks.end_ns = self.ticks.end_ns.max(t);
         for role in roles {
             *self.used.entry(role.input).or_default() += 1;
-            match (&role.input, &mut decoded) {
-                (Input::EkfOdometry, Decoded::Odometry(p)) => self.ekf = Some(*p),
-                (Input::RawOdometry, Decoded::Odometry(p)) => self.raw = Some(*p),
-                (Input::Imu, Decoded::Imu { accel_z_m_per_s2 }) => {
+            match (&role.input, &decoded) {
+                (Input::EkfOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.ekf = Some(*p),
+                (Input::RawOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.raw = Some(*p),
+                (Input::Imu, Arrived::Decoded(Decoded::Imu { accel_z_m_per_s2 })) => {
                     self.ticks.imu_accel_z.push((t, *accel_z_m_per_s2))
                 }
-                (Input::Goal, Decoded::Pose(p)) => {
+                (Input::Goal, Arrived::Decoded(Decoded::Pose(p))) => {
                     self.goal = Some([p.x, p.y]);
                     self.ticks.last_goal_ns = Some(t);
                 }
-                // Moved, not copied: only the scan input takes a LaserScan.
-                (Input::Scan, Decoded::Scan(s)) => {
-                    self.pending_scan = Some(std::mem::take(s));
-                }
+                (Input::Scan, Arrived::Scan(scan)) => self.pending_scan.hold(scan),
                 _ => {}
             }
         }
@@ -259,7 +328,7 @@ pub fn sample(
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Ticks, SamplingError> {
-    let (statuses, roles) = resolve(recording, profile);
+    let (statuses, roles) = resolve(recording.info(), profile);
     let info = recording.info().clone();
     let goal_from_topic =
         statuses.iter().any(|(i, s)| *i == Input::Goal && matches!(s, InputStatus::Topic(_)));
@@ -274,17 +343,20 @@ pub fn sample(
             ekf: None,
             raw: None,
             goal: None,
-            pending_scan: None,
+            pending_scan: PendingScan::default(),
             held_scan: None,
             ticks: Ticks { dt_s: 1.0 / profile.sampling.rate_hz, ..Default::default() },
-            last_time: HashMap::new(),
             backwards: HashMap::new(),
             bad: HashMap::new(),
             used: HashMap::new(),
             full: None,
             path: &info.path,
         };
-        let topics: Vec<&str> = roles.keys().map(String::as_str).collect();
+        let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
+        // Each run starts with no message seen. Five topics at most: found by name, which
+        // costs less than hashing it for every message.
+        let mut mapped: Vec<Mapped> =
+            roles.iter().map(|(_, r)| Mapped { roles: r.clone(), last_time: None }).collect();
         let span = match (info.start_ns, info.end_ns) {
             (Some(a), Some(b)) if b > a => Some((a, (b - a) as f64)),
             _ => None,
@@ -297,8 +369,8 @@ pub fn sample(
             {
                 progress((msg.log_time_ns.saturating_sub(a) as f64 / span).min(1.0));
             }
-            if let Some(r) = roles.get(&msg.topic.name) {
-                sampler.message(msg, r);
+            if let Some(i) = roles.iter().position(|(name, _)| *name == msg.topic.name) {
+                sampler.message(msg, &mut mapped[i]);
             }
         })?;
         sampler.ticks.warnings.extend(outcome.warnings);
@@ -311,11 +383,8 @@ pub fn sample(
     }
     progress(1.0);
     if ticks.end_ns == 0 && ticks.is_empty() {
-        let topics: Vec<&str> = roles.keys().map(String::as_str).collect();
-        return Err(SamplingError::Empty {
-            path: info.path.display().to_string(),
-            topics: topics.join(", "),
-        });
+        let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
+        return Err(SamplingError::Empty { path: info.path.clone(), topics: topics.join(", ") });
     }
     Ok(ticks)
 }

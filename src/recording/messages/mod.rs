@@ -1,10 +1,24 @@
 //! The ROS message types the vitals read, and their decoding from CDR (ROS 2) and ROS 1 payloads.
 //!
+//! This module holds what both encodings share: the decoded types ([`Decoded`], [`Pose2`],
+//! [`Scan`]), the wire structs (one set for both encodings; only the header differs), the
+//! [`Wire`] trait that each encoding implements, and [`decode`], which picks the encoding.
+//! [`cdr`] (OMG CDR, aligned, either byte order) and [`ros1`] (little endian, unaligned) each
+//! implement [`Wire`] and import only from here, never from each other.
+//!
 //! Each type is reduced as it is decoded to what the engine keeps: a planar pose, the IMU's
-//! z acceleration, a scan's geometry and ranges. Decoding is bounds-checked by the
-//! [`cdr_encoding`] deserializer (every length is checked against the bytes that remain before
-//! anything is allocated), so a corrupt length can fail a message but never size an allocation.
+//! z acceleration, a scan's geometry and ranges. Decoding is bounds-checked (every length is
+//! checked against the bytes that remain before anything is allocated), so a corrupt length can
+//! fail a message but never size an allocation. A scan's ranges, the one large field, are not
+//! read through serde one `f32` at a time: their `float32[]` is located in the payload and copied
+//! in one go ([`byteorder::ByteOrder::read_f32_into`]), and [`locate_scan`] checks a scan without
+//! copying them at all. The other types are a header and then fixed blocks of `float64`: the
+//! header is read through serde, the block is checked whole and only the values kept are read.
 
+mod cdr;
+mod ros1;
+
+use byteorder::ByteOrder as _;
 use serde::{Deserialize, Serialize};
 
 /// The message types a profile role can be filled with.
@@ -335,91 +349,219 @@ fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
 
 /// Decodes one payload of type `ty` in `encoding`, reduced to what the engine keeps.
 pub fn decode(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<Decoded, DecodeError> {
-    match encoding {
-        Encoding::Cdr => decode_cdr(ty, data),
-        Encoding::Ros1 => super::ros1::decode(ty, data),
-    }
+    dispatch!(encoding, data, |W| reduce::<W>(ty, data))
 }
 
-fn decode_cdr(ty: RosType, data: &[u8]) -> Result<Decoded, DecodeError> {
-    let Some((header, body)) = data.split_first_chunk::<4>() else {
-        return Err(DecodeError::Truncated("no CDR encapsulation header".into()));
+/// The byte order of a payload's numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endian {
+    /// Most significant byte first (CDR_BE).
+    Big,
+    /// Least significant byte first (CDR_LE, ROS 1).
+    Little,
+}
+
+/// A LaserScan checked whole (every length, the geometry finite) with its ranges located in
+/// the payload but not copied out: what the sampler holds until a tick takes the scan.
+#[derive(Debug, Clone)]
+pub struct LocatedScan<'a> {
+    /// The geometry, with no ranges.
+    pub scan: Scan,
+    /// The ranges' `float32` bytes, in `endian`.
+    pub ranges: &'a [u8],
+    /// Their byte order.
+    pub endian: Endian,
+}
+
+/// Checks a LaserScan payload as [`decode`] does and locates its ranges, without copying them:
+/// it fails exactly where [`decode`] would.
+pub fn locate_scan(encoding: Encoding, data: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
+    dispatch!(encoding, data, |W| locate::<W>(data))
+}
+
+/// A scan's ranges from their bytes ([`LocatedScan::ranges`]), in one bulk copy.
+pub fn ranges_from(bytes: &[u8], endian: Endian) -> Vec<f32> {
+    let mut out = vec![0f32; bytes.len() / 4];
+    let bytes = &bytes[..out.len() * 4];
+    match endian {
+        Endian::Big => byteorder::BigEndian::read_f32_into(bytes, &mut out),
+        Endian::Little => byteorder::LittleEndian::read_f32_into(bytes, &mut out),
+    }
+    out
+}
+
+/// Runs `$f` on the body of `$data` with `W` the payload's wire format: the encoding's, and for
+/// CDR the byte order its encapsulation header names. (A macro: a closure cannot be generic.)
+macro_rules! dispatch {
+    ($encoding:expr, $data:ident, |$w:ident| $f:expr) => {
+        match $encoding {
+            Encoding::Cdr => match cdr::split($data)? {
+                (cdr::Order::Big, $data) => {
+                    type $w = cdr::Cdr<byteorder::BigEndian>;
+                    $f
+                }
+                (cdr::Order::Little, $data) => {
+                    type $w = cdr::Cdr<byteorder::LittleEndian>;
+                    $f
+                }
+            },
+            Encoding::Ros1 => {
+                type $w = ros1::Ros1;
+                $f
+            }
+        }
     };
-    let representation = u16::from_be_bytes([header[0], header[1]]);
-    match representation {
-        0x0000 => decode_body::<byteorder::BigEndian>(ty, body),
-        0x0001 => decode_body::<byteorder::LittleEndian>(ty, body),
-        other => Err(DecodeError::Representation(other)),
-    }
 }
+use dispatch;
 
-/// A wire format: how a header looks and how a type is read from bytes.
+/// A wire format: how a header looks, how a type is read from bytes, and how primitives are
+/// laid out (for the fixed blocks of numbers and the ranges, which are read without serde).
 ///
 /// The message structs above are shared by both encodings; only the header differs (ROS 1 has
 /// `seq`), so one [`reduce`] serves both.
 pub(crate) trait Wire {
     /// `std_msgs/Header` in this encoding.
     type Header: for<'de> Deserialize<'de>;
-    /// Reads a `T` from the start of `body`.
-    fn read<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError>;
+    /// The byte order of numbers.
+    type Order: byteorder::ByteOrder;
+    /// The same, as a value.
+    const ENDIAN: Endian;
+    /// Whether a primitive is aligned to its size from the start of the body (CDR) or packed
+    /// (ROS 1).
+    const ALIGNED: bool;
+    /// Reads a `T` from the start of `body`; gives it with the bytes it took (padding included).
+    fn read_prefix<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<(T, usize), DecodeError>;
 }
 
-struct Cdr<BO>(std::marker::PhantomData<BO>);
+/// `sensor_msgs/LaserScan` up to its two sequences: what serde reads of a scan. Every field is
+/// read, so that the ones after it are found, though not all are kept.
+#[derive(Deserialize)]
+#[allow(dead_code)]
+struct ScanHead<H> {
+    header: H,
+    angle_min: f32,
+    angle_max: f32,
+    angle_increment: f32,
+    time_increment: f32,
+    scan_time: f32,
+    range_min: f32,
+    range_max: f32,
+}
 
-impl<BO: byteorder::ByteOrder> Wire for Cdr<BO> {
-    type Header = Header2;
-    fn read<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, DecodeError> {
-        cdr_encoding::from_bytes::<T, BO>(body)
-            .map(|(value, _)| value)
-            .map_err(|e| DecodeError::Truncated(e.to_string()))
+/// `nav_msgs/Odometry` up to its numbers: header and child frame id.
+#[derive(Deserialize)]
+#[allow(dead_code)]
+struct OdometryHead<H> {
+    header: H,
+    child_frame_id: String,
+}
+
+/// The bytes of the `float32[]` whose length prefix is at (or, aligned, after) byte `at` of
+/// `body`, and the offset after it. The length is checked against the bytes left before
+/// anything is sized by it.
+fn float32_seq<W: Wire>(body: &[u8], at: usize) -> Result<(&[u8], usize), DecodeError> {
+    let at = if W::ALIGNED { at.next_multiple_of(4) } else { at };
+    let Some(prefix) = body.get(at..).and_then(|b| b.first_chunk::<4>()) else {
+        return Err(DecodeError::Truncated(format!(
+            "a float32[] length cut short at byte {at} of {}",
+            body.len()
+        )));
+    };
+    let n = <W::Order as byteorder::ByteOrder>::read_u32(prefix) as usize;
+    // After a 4-aligned u32, the f32s need no padding.
+    let start = at + 4;
+    let left = body.len() - start;
+    if n > left / 4 {
+        return Err(DecodeError::Truncated(format!("float32[{n}] at byte {start} with {left} byte(s) left")));
     }
+    Ok((&body[start..start + 4 * n], start + 4 * n))
 }
 
-fn decode_body<BO: byteorder::ByteOrder>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
-    reduce::<Cdr<BO>>(ty, body)
+/// The `n` consecutive `float64` (fixed arrays and structs of them: a pose, a covariance) at
+/// (or, aligned, after) byte `at` of `body`, checked to be there whole; `get(i)` reads the i-th.
+fn float64_block<W: Wire>(
+    body: &[u8],
+    at: usize,
+    n: usize,
+) -> Result<impl Fn(usize) -> f64 + '_, DecodeError> {
+    let at = if W::ALIGNED { at.next_multiple_of(8) } else { at };
+    let Some(block) = body.get(at..).and_then(|b| b.get(..8 * n)) else {
+        return Err(DecodeError::Truncated(format!(
+            "{n} float64 at byte {at} with {} byte(s) left",
+            body.len().saturating_sub(at)
+        )));
+    };
+    Ok(move |i: usize| <W::Order as byteorder::ByteOrder>::read_f64(&block[8 * i..]))
 }
 
-/// Reads a message of type `ty` in wire format `W` and reduces it to [`Decoded`].
-pub(crate) fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
+/// A planar pose from a `geometry_msgs/Pose` block (position x, y, z; orientation x, y, z, w).
+fn pose_from(get: impl Fn(usize) -> f64, what: &'static str) -> Result<Pose2, DecodeError> {
+    let pose = Pose {
+        position: Vector3 { x: get(0), y: get(1), z: get(2) },
+        orientation: Quaternion { x: get(3), y: get(4), z: get(5), w: get(6) },
+    };
+    planar(&pose, what)
+}
+
+fn locate<W: Wire>(body: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
+    let (s, used): (ScanHead<W::Header>, usize) = W::read_prefix(body)?;
+    let (ranges, next) = float32_seq::<W>(body, used)?;
+    // The intensities are not kept, but a scan cut inside them is as broken as any other.
+    float32_seq::<W>(body, next)?;
+    for (v, name) in [
+        (s.angle_min, "angle_min"),
+        (s.angle_increment, "angle_increment"),
+        (s.range_min, "range_min"),
+        (s.range_max, "range_max"),
+    ] {
+        if !v.is_finite() {
+            return Err(DecodeError::NonFinite(name));
+        }
+    }
+    let scan = Scan {
+        angle_min: s.angle_min,
+        angle_increment: s.angle_increment,
+        range_min: s.range_min,
+        range_max: s.range_max,
+        ranges: Vec::new(),
+    };
+    Ok(LocatedScan { scan, ranges, endian: W::ENDIAN })
+}
+
+/// Reads a message of type `ty` in wire format `W` and reduces it to [`Decoded`]. After the
+/// header (and the odometry's child frame id) every type but the scan is a fixed block of
+/// `float64`, so that block is checked whole and only the values kept are read.
+fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
+    // Pose (7), then for a covariance and a twist with its covariance: 36, 6 + 36.
+    const POSE: usize = 7;
+    const COV: usize = 36;
     match ty {
         RosType::Odometry => {
-            let odom: Odometry<W::Header> = W::read(body)?;
-            Ok(Decoded::Odometry(planar(&odom.pose.pose, "pose")?))
+            let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
+            let get = float64_block::<W>(body, used, POSE + COV + 6 + COV)?;
+            Ok(Decoded::Odometry(pose_from(get, "pose")?))
         }
         RosType::Imu => {
-            let z = W::read::<Imu<W::Header>>(body)?.linear_acceleration.z;
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            // Orientation (4) and its covariance (9), angular velocity (3) and its covariance
+            // (9), linear acceleration (3) and its covariance (9): z is the 28th.
+            let z = float64_block::<W>(body, used, 4 + 9 + 3 + 9 + 3 + 9)?(4 + 9 + 3 + 9 + 2);
             if !z.is_finite() {
                 return Err(DecodeError::NonFinite("linear_acceleration.z"));
             }
             Ok(Decoded::Imu { accel_z_m_per_s2: z })
         }
-        RosType::LaserScan => {
-            let s: LaserScan<W::Header> = W::read(body)?;
-            for (v, name) in [
-                (s.angle_min, "angle_min"),
-                (s.angle_increment, "angle_increment"),
-                (s.range_min, "range_min"),
-                (s.range_max, "range_max"),
-            ] {
-                if !v.is_finite() {
-                    return Err(DecodeError::NonFinite(name));
-                }
-            }
-            Ok(Decoded::Scan(Scan {
-                angle_min: s.angle_min,
-                angle_increment: s.angle_increment,
-                range_min: s.range_min,
-                range_max: s.range_max,
-                ranges: s.ranges,
-            }))
-        }
         RosType::PoseStamped => {
-            let pose: PoseStamped<W::Header> = W::read(body)?;
-            Ok(Decoded::Pose(planar(&pose.pose, "pose")?))
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            Ok(Decoded::Pose(pose_from(float64_block::<W>(body, used, POSE)?, "pose")?))
         }
         RosType::PoseWithCovarianceStamped => {
-            let pose: PoseWithCovarianceStamped<W::Header> = W::read(body)?;
-            Ok(Decoded::Pose(planar(&pose.pose.pose, "pose")?))
+            let (_, used): (W::Header, usize) = W::read_prefix(body)?;
+            Ok(Decoded::Pose(pose_from(float64_block::<W>(body, used, POSE + COV)?, "pose")?))
+        }
+        RosType::LaserScan => {
+            let located = locate::<W>(body)?;
+            Ok(Decoded::Scan(Scan { ranges: ranges_from(located.ranges, located.endian), ..located.scan }))
         }
     }
 }
@@ -427,95 +569,15 @@ pub(crate) fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, Decod
 /// Serialises a message as ROS 2 CDR (little endian, with the encapsulation header), as
 /// `ros2 bag record` writes it. Used by the simulator and the tests.
 pub fn encode_cdr<T: Serialize>(message: &T) -> Vec<u8> {
-    let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    // Serialising plain structs of numbers, strings and vectors into a Vec cannot fail.
-    let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message).unwrap_or_default();
-    out.extend_from_slice(&body);
-    out
+    cdr::encode(message, cdr::Order::Little)
 }
 
 /// Serialises a message in the ROS 1 wire format, as a bag's message data holds it (no length
 /// prefix). Use the `Header1` variant of a type. Used by the tests to write ROS 1 recordings.
 pub fn encode_ros1<T: Serialize>(message: &T) -> Vec<u8> {
     // As for CDR: plain structs of numbers, strings, vectors and arrays always serialise.
-    super::ros1::encode(message).unwrap_or_default()
+    ros1::encode(message).unwrap_or_default()
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn header() -> Header2 {
-        Header2 { stamp: Time2 { sec: 3, nanosec: 5 }, frame_id: "odom".into() }
-    }
-
-    #[test]
-    fn odometry_round_trips_through_cdr_to_a_planar_pose() {
-        let mut odom =
-            Odometry { header: header(), child_frame_id: "base_link".into(), ..Default::default() };
-        odom.pose.pose.position = Vector3 { x: 1.5, y: -2.0, z: 0.3 };
-        odom.pose.pose.orientation = Quaternion::from_yaw(0.7);
-        let bytes = encode_cdr(&odom);
-        let Decoded::Odometry(p) = decode(RosType::Odometry, Encoding::Cdr, &bytes).unwrap() else {
-            panic!("wrong variant")
-        };
-        assert_eq!((p.x, p.y), (1.5, -2.0));
-        assert!((p.yaw - 0.7).abs() < 1e-12);
-    }
-
-    #[test]
-    fn scan_keeps_its_ranges_and_geometry() {
-        let scan = LaserScan {
-            header: header(),
-            angle_min: -1.0,
-            angle_max: 1.0,
-            angle_increment: 0.5,
-            range_min: 0.1,
-            range_max: 20.0,
-            ranges: vec![1.0, f32::INFINITY, 3.0, 4.0, 5.0],
-            ..Default::default()
-        };
-        let Decoded::Scan(s) = decode(RosType::LaserScan, Encoding::Cdr, &encode_cdr(&scan)).unwrap() else {
-            panic!("wrong variant")
-        };
-        assert_eq!(s.ranges.len(), 5);
-        assert!(s.ranges[1].is_infinite());
-        assert_eq!(s.angle_increment, 0.5);
-    }
-
-    #[test]
-    fn every_truncation_of_a_message_is_an_error_not_a_panic() {
-        let imu = Imu { header: header(), ..Default::default() };
-        let bytes = encode_cdr(&imu);
-        for cut in 0..bytes.len() {
-            assert!(decode(RosType::Imu, Encoding::Cdr, &bytes[..cut]).is_err(), "cut at {cut}");
-        }
-    }
-
-    #[test]
-    fn an_absurd_sequence_length_fails_without_allocating_it() {
-        let scan = LaserScan { header: header(), ..Default::default() };
-        let mut bytes = encode_cdr(&scan);
-        // The ranges length sits after header (4+4, string len 4 + "odom\0" padded) and 7 floats.
-        let pos = bytes.len() - 8;
-        bytes[pos..pos + 4].copy_from_slice(&u32::MAX.to_le_bytes());
-        assert!(decode(RosType::LaserScan, Encoding::Cdr, &bytes).is_err());
-    }
-
-    #[test]
-    fn a_nan_goal_is_refused() {
-        let mut goal = PoseStamped { header: header(), ..Default::default() };
-        goal.pose.position.x = f64::NAN;
-        assert_eq!(
-            decode(RosType::PoseStamped, Encoding::Cdr, &encode_cdr(&goal)),
-            Err(DecodeError::NonFinite("pose"))
-        );
-    }
-
-    #[test]
-    fn type_names_are_recognised_in_both_spellings() {
-        assert_eq!(RosType::from_name("nav_msgs/Odometry"), Some(RosType::Odometry));
-        assert_eq!(RosType::from_name("nav_msgs/msg/Odometry"), Some(RosType::Odometry));
-        assert_eq!(RosType::from_name("std_msgs/msg/String"), None);
-    }
-}
+mod tests;
