@@ -6,7 +6,7 @@ use crate::inputs::{Input, InputStatus};
 use crate::profile::Profile;
 use crate::recording::{RecordingInfo, same_topic};
 use crate::sampling;
-use crate::vitals::REGISTRY;
+use crate::vitals::registry;
 
 /// Whether `input` can be filled from `info` under `profile`; if not, why not. The sampler's own
 /// resolution ([`sampling::input_statuses`]), so that `inspect` says what `analyze` will do.
@@ -81,7 +81,7 @@ pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str) -> 
         }
     }
     let _ = writeln!(out, "\nvitals");
-    for v in REGISTRY {
+    for v in registry() {
         let missing: Vec<&str> =
             v.inputs().iter().filter(|i| !filled.contains(i)).map(|i| i.role()).collect();
         let state = if missing.is_empty() {

@@ -28,8 +28,6 @@ mod index;
 mod records;
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-pub(crate) mod write;
 
 use std::collections::HashMap;
 use std::fs::File;

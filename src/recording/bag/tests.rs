@@ -1,8 +1,32 @@
 //! The bag reader against bags the test writer makes: every compression, unclosed and
 //! truncated bags, damaged chunks and records, and the `rosbag` crate as a second reader.
 
-use super::write::{Message, Options, bag};
 use super::*;
+use crate::testkit::Schema;
+use crate::testkit::bag::{Connection, write};
+
+/// One message to write: connection, record time, payload.
+type Message = (u32, u64, Vec<u8>);
+
+/// The layouts these tests write: a compression, messages per chunk, with or without the index.
+struct Options {
+    compression: &'static str,
+    per_chunk: usize,
+    index: bool,
+}
+
+/// A bag of `msgs` on `connections`, written by the test kit's writer.
+fn bag(connections: &[(u32, &str, &str)], msgs: &[Message], o: &Options) -> Vec<u8> {
+    let connections: Vec<Connection> = connections
+        .iter()
+        .map(|(id, topic, ty)| Connection::new(*id, topic, ty, Schema::Placeholder("# test")))
+        .collect();
+    let options = crate::testkit::bag::Options {
+        index: o.index,
+        ..crate::testkit::bag::Options::new(o.compression, o.per_chunk)
+    };
+    write(&connections, msgs, &options).expect("write a bag")
+}
 
 const CONNECTIONS: [(u32, &str, &str); 2] =
     [(0, "/odom", "nav_msgs/Odometry"), (1, "/imu/data", "sensor_msgs/Imu")];
