@@ -1,6 +1,9 @@
 //! Goal progress ḋ_g (§III-A): is the robot closing on its goal at the speed it should?
 
-use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite};
+use super::{
+    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter,
+    Vital, finite,
+};
 use crate::inputs::{Input, Ticks};
 
 /// The matched-filter template over the last ten signals, newest first (§III-A): the response of
@@ -53,6 +56,20 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
+/// `fit` sets the normalising speed to the median approach speed of the nominal runs (−signal
+/// over the ticks where the distance to the goal shrinks), so that a normal approach reads
+/// near −1 on any robot, whatever its speed.
+const THRESHOLDS: &[Threshold] = &[Threshold {
+    key: ThresholdKey::Robot(Global::NominalSpeed),
+    view: SignalView::Negated,
+    ticks: TickFilter::Above(0.0),
+    distribution: "nominal approach speed",
+    quantile: 0.5,
+    factor: 1.0,
+    floor: 0.0,
+    floor_at_base: false,
+}];
+
 impl Vital for GoalProgress {
     fn id(&self) -> &'static str {
         "goal_progress"
@@ -71,6 +88,9 @@ impl Vital for GoalProgress {
     }
     fn globals(&self) -> &'static [(Stage, Global)] {
         &[(Stage::Event, Global::NominalSpeed)]
+    }
+    fn fit_thresholds(&self) -> &'static [Threshold] {
+        THRESHOLDS
     }
 
     fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {

@@ -1,7 +1,10 @@
 //! Localisation drift δ̇_loc (§III-C): are the raw and the fused odometry drifting apart, as when
 //! the wheels slip?
 
-use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
+use super::{
+    Context, Curve, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter, Vital,
+    finite, run_length_s,
+};
 use crate::inputs::{Input, Ticks};
 
 /// Localisation: the rate of change of the distance between raw and fused positions.
@@ -30,6 +33,20 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
+/// `fit` puts the drift-rate threshold half again above the 99th percentile of the nominal
+/// |drift rate|: the odometry of normal driving disagrees by that much without slipping. Never
+/// below the base's value, the paper's noise floor of the two odometries.
+const THRESHOLDS: &[Threshold] = &[Threshold {
+    key: ThresholdKey::Param("drift_rate_threshold_m_per_s"),
+    view: SignalView::Magnitude,
+    ticks: TickFilter::All,
+    distribution: "nominal |drift rate|",
+    quantile: 0.99,
+    factor: 1.5,
+    floor: 0.0,
+    floor_at_base: true,
+}];
+
 impl Vital for Localisation {
     fn id(&self) -> &'static str {
         "localisation"
@@ -48,6 +65,9 @@ impl Vital for Localisation {
     }
     fn fit_min_gap(&self) -> f64 {
         2.5
+    }
+    fn fit_thresholds(&self) -> &'static [Threshold] {
+        THRESHOLDS
     }
 
     fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {

@@ -18,6 +18,7 @@ mod goal_progress;
 mod jerk;
 mod laser_noise;
 mod localisation;
+mod threshold;
 mod velocity;
 
 pub use curve::{Curve, gaussian, logistic};
@@ -25,6 +26,7 @@ pub use goal_progress::GoalProgress;
 pub use jerk::Jerk;
 pub use laser_noise::{LaserNoise, noise_sigma, noise_sigma_dense};
 pub use localisation::Localisation;
+pub use threshold::{SignalView, Threshold, ThresholdKey, TickFilter};
 pub use velocity::Velocity;
 
 use std::sync::OnceLock;
@@ -247,6 +249,13 @@ pub trait Vital: Sync {
     /// and the curve's 0.5 point: how close to normal operation an alarm may sit.
     fn fit_min_gap(&self) -> f64 {
         0.1
+    }
+
+    /// The event-stage thresholds `fit` sets from this vital's nominal signal before it fits
+    /// the P curve, and how each follows from it; none by default (the thresholds stay the
+    /// profile's).
+    fn fit_thresholds(&self) -> &'static [Threshold] {
+        &[]
     }
 
     /// Stage 3: P(suffering | event), by its [`curve`](Vital::curve).

@@ -1,6 +1,9 @@
 //! Velocity ẋ (§III-D): is the robot stalled, or running away faster than it can drive?
 
-use super::{Context, Curve, Global, ParamKind, ParamSpec, Stage, Vital, finite, run_length_s};
+use super::{
+    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter,
+    Vital, finite, run_length_s,
+};
 use crate::inputs::{Input, Ticks};
 
 /// Velocity: the planar speed of the fused position between ticks.
@@ -39,6 +42,35 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
+/// `fit` sets both speed limits of the event from the nominal speeds. The runaway limit sits a
+/// quarter above the 99th percentile (not the largest, so that one odometry jump does not
+/// move it), since a robot cruising at its top speed otherwise counts every tick as a runaway.
+/// The stall speed is a tenth of the median moving speed (moving: above the base's stall
+/// speed): well below normal driving, and never below the base's value, which is the
+/// odometry's noise floor at standstill (the paper's 0.01 m/s).
+const THRESHOLDS: &[Threshold] = &[
+    Threshold {
+        key: ThresholdKey::Robot(Global::MaxSpeed),
+        view: SignalView::Value,
+        ticks: TickFilter::All,
+        distribution: "nominal speed",
+        quantile: 0.99,
+        factor: 1.25,
+        floor: 0.0,
+        floor_at_base: false,
+    },
+    Threshold {
+        key: ThresholdKey::Param("stall_speed_m_per_s"),
+        view: SignalView::Value,
+        ticks: TickFilter::AboveBase,
+        distribution: "nominal moving speed",
+        quantile: 0.5,
+        factor: 0.1,
+        floor: 0.0,
+        floor_at_base: true,
+    },
+];
+
 impl Vital for Velocity {
     fn id(&self) -> &'static str {
         "velocity"
@@ -57,6 +89,9 @@ impl Vital for Velocity {
     }
     fn fit_min_gap(&self) -> f64 {
         2.5
+    }
+    fn fit_thresholds(&self) -> &'static [Threshold] {
+        THRESHOLDS
     }
     fn globals(&self) -> &'static [(Stage, Global)] {
         &[(Stage::Event, Global::MaxSpeed)]
