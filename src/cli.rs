@@ -117,11 +117,21 @@ pub enum Command {
         /// The highest P allowed at that quantile.
         #[arg(long, default_value_t = 0.05)]
         target_p: f64,
-        /// P = 0.5 this fraction of the largest nominal event's distance from the median beyond it.
+        /// The high quantile of the nominal events that P = 0.5 is placed from (not their
+        /// largest: one outlier tick must not move the curve).
+        #[arg(long, default_value_t = 0.99)]
+        half_quantile: f64,
+        /// P = 0.5 this fraction of that quantile's distance from the median beyond it.
         #[arg(long, default_value_t = 0.5)]
         margin: f64,
+        /// Keep the base's event thresholds (max speed, stall speed, drift rate, nominal
+        /// speed) instead of setting them from the nominal signals first.
+        #[arg(long)]
+        keep_thresholds: bool,
         /// Then, taking every run given (nominal and degraded) as a trial of one task, search the
-        /// constants for the most negative ρ(average health, T_comp) over the reached runs.
+        /// constants for the most negative ρ(average health, T_comp), runs that did not reach
+        /// their goal ranked as the slowest; cross-validated over runs, and the starting
+        /// constants kept where the held-out ρ is not better.
         #[arg(long)]
         maximise_rho: bool,
     },
@@ -266,12 +276,6 @@ fn batch(
     Ok(())
 }
 
-/// The switches of `fit` that choose what it does beyond the nominal/degraded fit.
-struct FitFlags {
-    report: bool,
-    maximise_rho: bool,
-}
-
 fn fit(
     nominal: &[PathBuf],
     degraded: &[PathBuf],
@@ -279,7 +283,7 @@ fn fit(
     out: &std::path::Path,
     name: Option<String>,
     options: &crate::fit::FitOptions,
-    FitFlags { report, maximise_rho }: FitFlags,
+    report: bool,
 ) -> Result<()> {
     options.validate()?;
     let (base_profile, source) = load_profile(base)?;
@@ -326,39 +330,27 @@ fn fit(
         .iter()
         .map(|(a, w)| crate::fit::Degraded { analysis: a, windows: w.as_deref() })
         .collect();
+    // Every step (thresholds, curves, the ρ search) is done before the header is written, so
+    // that the header describes the profile in the file.
     let mut result = crate::fit::fit(&nominal_refs, &degraded_refs, &base_profile, options);
-    let mut rho_lines = Vec::new();
-    if maximise_rho {
-        let mut trials = nominal_refs.clone();
-        trials.extend(degraded_analyses.iter().map(|(a, _)| a));
-        let r = crate::fit::fit_rho(&trials, &result.profile, 3);
-        let fmt = |r: Option<f64>| r.map_or("undefined".to_owned(), |r| format!("{r:.3}"));
-        rho_lines.push(format!(
-            "then searched for the lowest ρ(average health, T_comp) over {} trials: {} → {}",
-            trials.len(),
-            fmt(r.before),
-            fmt(r.after)
-        ));
-        for c in &r.changes {
-            rho_lines.push(format!("  (ρ search) vitals.{}.{}: {} -> {}", c.vital, c.key, c.old, c.new));
-        }
-        result.profile = r.profile;
-    }
     result.profile.robot.name = name.unwrap_or_else(|| format!("{} (fitted)", base_profile.robot.name));
-    let mut header = result.header(&sources, options);
-    header.extend(rho_lines.iter().cloned());
+    let header = result.header(&sources, options);
     result.profile.save(out, &header)?;
+    for t in &result.thresholds {
+        println!("{}: {} → {}", t.key, t.old, t.new);
+    }
     for c in &result.changes {
         println!("vitals.{}.{}: {} → {}", c.vital, c.key, c.old, c.new);
     }
-    if result.changes.is_empty() {
+    if result.changes.is_empty() && result.thresholds.is_empty() {
         println!("no constant moved");
     }
-    for line in &rho_lines {
-        println!("{line}");
-    }
+    let mut paths = sources.nominal.clone();
+    paths.extend(sources.degraded.iter().map(|(p, _)| p.clone()));
     if report {
-        print!("{}", result.report_text());
+        print!("{}", result.report_text(&paths));
+    } else if let Some(line) = header.iter().find(|l| l.starts_with("ρ(")) {
+        println!("{line}");
     }
     println!("wrote {}", out.display());
     Ok(())
@@ -395,11 +387,21 @@ pub fn main() -> ExitCode {
             name,
             quantile,
             target_p,
+            half_quantile,
             margin,
+            keep_thresholds,
             maximise_rho,
         } => {
-            let options = crate::fit::FitOptions { quantile, target_p, margin, ..Default::default() };
-            fit(&nominal, &degraded, &base, &out, name, &options, FitFlags { report, maximise_rho })
+            let options = crate::fit::FitOptions {
+                quantile,
+                target_p,
+                half_quantile,
+                margin,
+                thresholds: !keep_thresholds,
+                maximise_rho,
+                ..Default::default()
+            };
+            fit(&nominal, &degraded, &base, &out, name, &options, report)
         }
     };
     match result {

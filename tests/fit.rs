@@ -121,7 +121,7 @@ fn print_fit(result: &FitResult) {
     for c in &result.changes {
         println!("vitals.{}.{}: {} -> {}", c.vital, c.key, c.old, c.new);
     }
-    print!("{}", result.report_text());
+    print!("{}", result.report_text(&[]));
 }
 
 #[test]
@@ -424,7 +424,7 @@ fn the_rho_search_recovers_the_health_to_t_comp_correlation_a_mistuned_profile_l
     let refs: Vec<&robot_vitals::analysis::Analysis> = runs.iter().collect();
     let fitted = robot_vitals::fit::fit_rho(&refs, &base, 3);
     let (before, after) = (fitted.before.expect("ρ before"), fitted.after.expect("ρ after"));
-    println!("ρ {before:.3} → {after:.3}; {:?}", fitted.changes);
+    println!("ρ {before:.3} → {after:.3}; {:?}; unreached {:?}", fitted.changes, fitted.unreached);
     assert!(before > 0.0, "the mistuned profile should invert ρ: {before:.3}");
     assert!(after < before - 0.1, "ρ {before:.3} → {after:.3}");
     assert!(after < -0.7, "ρ after the search: {after:.3}");
@@ -441,4 +441,231 @@ fn the_rho_search_recovers_the_health_to_t_comp_correlation_a_mistuned_profile_l
     }
     let rho = robot_vitals::stats::spearman(&h, &t).expect("ρ").rho;
     assert!((rho - after).abs() < 1e-9, "{rho} vs {after}");
+}
+
+/// The header's "key: old -> new" lines of a written profile, by key.
+fn header_moves(text: &str) -> Vec<(String, f64, f64)> {
+    text.lines()
+        .take_while(|l| l.starts_with('#'))
+        .filter_map(|l| {
+            let l = l.trim_start_matches('#').trim();
+            let (key, rest) = l.split_once(": ")?;
+            let (old, rest) = rest.split_once(" -> ")?;
+            let new = rest.split_whitespace().next()?;
+            Some((key.to_owned(), old.parse().ok()?, new.parse().ok()?))
+        })
+        .collect()
+}
+
+/// The value of a header key (`robot.max_speed`, `vitals.velocity.b`) in `profile`.
+fn value_of(profile: &Profile, key: &str) -> f64 {
+    if let Some(spec) = robot_vitals::profile::setting(key) {
+        return (spec.get)(profile);
+    }
+    let mut parts = key.splitn(3, '.');
+    let (_, id, k) = (parts.next(), parts.next().expect("vital"), parts.next().expect("key"));
+    profile.param_value(vitals::by_id(id).expect("vital"), k)
+}
+
+/// Every threshold and constant `fit` may move, as header keys.
+fn fittable_keys() -> Vec<String> {
+    let mut keys = vec!["robot.max_speed".to_owned(), "robot.nominal_speed".to_owned()];
+    for v in REGISTRY {
+        keys.extend(v.params().iter().map(|s| format!("vitals.{}.{}", v.id(), s.key)));
+    }
+    keys
+}
+
+/// The written file's header moves exactly the keys that differ from `base`, to the values
+/// the file holds.
+fn assert_header_agrees(out: &Path, base: &Profile) {
+    let text = std::fs::read_to_string(out).expect("read");
+    let written = Profile::from_file(out).expect("the written profile loads");
+    let moves = header_moves(&text);
+    assert!(!moves.is_empty(), "{text}");
+    for (key, old, new) in &moves {
+        assert_eq!(value_of(&written, key), *new, "{key} in the file vs the header\n{text}");
+        assert_eq!(value_of(base, key), *old, "{key} in the base vs the header\n{text}");
+    }
+    for key in fittable_keys() {
+        if value_of(&written, &key) != value_of(base, &key) {
+            assert!(
+                moves.iter().any(|(k, _, _)| *k == key),
+                "{key} moved but the header does not say so\n{text}"
+            );
+        }
+    }
+}
+
+/// A robot that cruises at the husky's top speed (1.0 m/s).
+fn fast(scenario: &str, seed: u64) -> SimConfig {
+    SimConfig {
+        seed,
+        speed_m_per_s: 1.0,
+        ..SimConfig::for_scenario(scenario.parse::<Scenario>().expect("scenario"))
+    }
+}
+
+#[test]
+fn a_robot_cruising_at_the_husky_top_speed_gets_a_higher_max_speed_and_still_shows_a_stall() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let base = husky();
+    let nominal: Vec<Analysis> = (1..=6)
+        .map(|s| {
+            let path = dir.path().join(format!("fast_{s}.mcap"));
+            sim::simulate(&fast("nominal", s), &path).expect("simulate");
+            analyse(&path, &base)
+        })
+        .collect();
+    let refs: Vec<&Analysis> = nominal.iter().collect();
+    let velocity = vitals::by_id("velocity").expect("velocity");
+    // Curves alone (the old fit): the runaway limit is the cruise, so the velocity events of
+    // normal driving run long and the fit pushes the stall's half point far out.
+    let curves_only = fit::fit_nominal(&refs, &base, &FitOptions { thresholds: false, ..Default::default() });
+    let old_b = curves_only.profile.param_value(velocity, "b");
+    let result = fit::fit_nominal(&refs, &base, &FitOptions::default());
+    print_fit(&result);
+    let fitted = &result.profile;
+    let b = fitted.param_value(velocity, "b");
+    println!(
+        "max_speed {} -> {}; velocity b: curves only {old_b}, with thresholds {b}",
+        base.robot.max_speed, fitted.robot.max_speed
+    );
+    assert!(fitted.robot.max_speed > 1.0, "max_speed {}", fitted.robot.max_speed);
+    assert!(old_b > 5.0, "curves only: b {old_b} (the problem this fixes)");
+    assert!((1.25..=5.0).contains(&b), "velocity b {b}: not within 2× of the paper's 2.5 s");
+    let moved = result.thresholds.iter().find(|t| t.key == "robot.max_speed").expect("max_speed moved");
+    assert_eq!(moved.new, fitted.robot.max_speed);
+    assert_eq!(moved.distribution, "nominal speed");
+    assert_eq!(moved.quantile, 0.99);
+    // Independently: 1.25 × the 99th percentile of every nominal speed signal, to 4 digits.
+    let index = REGISTRY.iter().position(|v| v.id() == "velocity").expect("index");
+    let speeds: Vec<f64> =
+        nominal.iter().flat_map(|a| a.vital(index).signal.iter().flatten().copied()).collect();
+    let q99 = robot_vitals::stats::quantile(&speeds, 0.99).expect("q");
+    assert!(
+        (fitted.robot.max_speed - 1.25 * q99).abs() <= 1e-3 * q99,
+        "{} vs 1.25 × {q99}",
+        fitted.robot.max_speed
+    );
+    // The stall speed sits between the standstill noise floor and normal driving.
+    let stall = fitted.param_value(velocity, "stall_speed_m_per_s");
+    assert!(stall >= base.param_value(velocity, "stall_speed_m_per_s") && stall < 0.5, "stall {stall}");
+
+    // A 10-second stall at that speed is still caught.
+    let window = Window::new(8.0, 18.0);
+    let path = dir.path().join("stuck.mcap");
+    sim::simulate(&SimConfig { stuck_window: window, ..fast("stuck", 7) }, &path).expect("simulate");
+    let mut stuck = analyse(&path, &base);
+    stuck.update(fitted);
+    let events = caught(&stuck, fitted, window);
+    let dt = stuck.ticks().dt_s;
+    let p_high = stuck.vital(index).p.iter().enumerate().any(|(k, p)| {
+        let t = k as f64 * dt;
+        t >= window.start_s && t < window.end_s && p.is_some_and(|p| p > 0.5)
+    });
+    println!("stall: adverse events {events:?}, velocity P > 0.5 in the window: {p_high}");
+    assert!(!events.is_empty() || p_high, "the fitted profile misses a 10 s stall");
+
+    // The header says which threshold moved, from what distribution and quantile.
+    let sources = fit::FitSources { base: "built-in husky".into(), ..Default::default() };
+    let out = dir.path().join("fast.yaml");
+    fitted.save(&out, &result.header(&sources, &FitOptions::default())).expect("save");
+    let text = std::fs::read_to_string(&out).expect("read");
+    let line = text.lines().find(|l| l.contains("robot.max_speed: 1 ->")).expect("max_speed line");
+    assert!(line.contains("99th percentile") && line.contains("nominal speed"), "{line}");
+    assert_header_agrees(&out, &base);
+}
+
+#[test]
+fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says_so() {
+    // Six clean runs of the light robot: its T_comp varies only with the phantom returns of its
+    // noisy laser, so whatever ρ the search finds in sample is mostly chance.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let nominal_dir = dir.path().join("nominal");
+    std::fs::create_dir_all(&nominal_dir).expect("mkdir");
+    let base = husky();
+    let mut runs = Vec::new();
+    for s in 1..=6u64 {
+        let path = nominal_dir.join(format!("run_{s}.mcap"));
+        sim::simulate(&robot("nominal", 30 + s), &path).expect("simulate");
+        runs.push(analyse(&path, &base));
+    }
+    let refs: Vec<&Analysis> = runs.iter().collect();
+    let options = FitOptions { maximise_rho: true, ..Default::default() };
+    let result = fit::fit_nominal(&refs, &base, &options);
+    print_fit(&result);
+    let rho = result.rho.as_ref().expect("ρ search");
+    let cv = rho.cross_validated.as_ref().expect("cross-validated");
+    let (in_sample, held_out) = (rho.after.expect("in-sample ρ"), cv.rho.expect("held-out ρ"));
+    println!("ρ: start {:?}, in-sample {in_sample:.3}, cross-validated {held_out:.3}", rho.before);
+    assert_eq!(cv.folds, 6);
+    assert!(held_out > in_sample + 0.1, "cross-validated {held_out} vs in-sample {in_sample}");
+    // The search kept the nominal bound: P at the 95th percentile of the nominal events.
+    for v in &result.vitals {
+        if let Some(p) = v.after.p_at_quantile {
+            assert!(p <= options.target_p + 1e-9 || v.before.p_at_quantile >= Some(p), "{}: {p}", v.id);
+        }
+    }
+    // Where the held-out ρ is no better than the start's, the start is what is written.
+    if !cv.better_than_start {
+        assert!(result.changes.iter().all(|c| c.by != fit::Step::RhoSearch), "{:?}", result.changes);
+    }
+
+    // The same on the command line: the header gives both ρ and agrees with the constants.
+    let out = dir.path().join("rho.yaml");
+    let output = Command::new(env!("CARGO_BIN_EXE_robot-vitals"))
+        .arg("fit")
+        .arg(&nominal_dir)
+        .args(["--base", "husky", "--maximise-rho", "--report", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run robot-vitals");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    println!("{stdout}");
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    let text = std::fs::read_to_string(&out).expect("read");
+    let line = text.lines().find(|l| l.contains("ρ(average health, T_comp) search")).expect("ρ line");
+    assert!(line.contains(&format!("in-sample {in_sample:.3}")), "{line}");
+    assert!(line.contains(&format!("cross-validated (6 folds over runs) {held_out:.3}")), "{line}");
+    assert!(stdout.contains(line.trim_start_matches("# ")), "{stdout}");
+    assert_header_agrees(&out, &base);
+}
+
+#[test]
+fn runs_that_did_not_reach_their_goal_rank_as_the_slowest_and_are_listed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let base = husky();
+    let mut runs = Vec::new();
+    // Four runs that arrive, and two held still long enough that the recording ends first.
+    for s in 1..=4u64 {
+        let path = dir.path().join(format!("run_{s}.mcap"));
+        sim::simulate(&robot("nominal", s), &path).expect("simulate");
+        runs.push(analyse(&path, &base));
+    }
+    for s in 5..=6u64 {
+        let path = dir.path().join(format!("stuck_{s}.mcap"));
+        let config =
+            SimConfig { stuck_window: Window::new(10.0, 200.0), duration_s: Some(60.0), ..robot("stuck", s) };
+        sim::simulate(&config, &path).expect("simulate");
+        runs.push(analyse(&path, &base));
+    }
+    assert!(runs[4..].iter().all(|a| !a.end().reached), "the stuck runs must not arrive");
+    let refs: Vec<&Analysis> = runs.iter().collect();
+    let r = fit::fit_rho(&refs, &base, 0);
+    assert_eq!(r.unreached, vec![4, 5]);
+    // Independently: the unreached runs take the two largest (tied) T_comp ranks.
+    let health: Vec<f64> = runs.iter().map(|a| a.summary().average_health.expect("health")).collect();
+    let t: Vec<f64> = runs.iter().map(|a| a.summary().t_comp_s.unwrap_or(1e9)).collect();
+    let expected = robot_vitals::stats::spearman(&health, &t).expect("ρ").rho;
+    assert!((r.before.expect("ρ") - expected).abs() < 1e-12, "{:?} vs {expected}", r.before);
+    // And the report names them.
+    let options = FitOptions { maximise_rho: true, rho_rounds: 0, ..Default::default() };
+    let result = fit::fit_nominal(&refs, &base, &options);
+    let paths: Vec<PathBuf> = (1..=6).map(|i| PathBuf::from(format!("r{i}.mcap"))).collect();
+    let report = result.report_text(&paths);
+    assert!(
+        report.contains("did not reach their goal, ranked as the slowest (tied) (2): r5.mcap, r6.mcap"),
+        "{report}"
+    );
 }

@@ -10,9 +10,11 @@ use crate::vitals::Vital;
 /// What fitting one vital's events gave.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct EventFit {
-    /// The oriented nominal events' quantile, median and largest.
+    /// The oriented nominal events' quantile, median, high quantile (the half point's anchor)
+    /// and largest.
     pub(super) x_q: f64,
     pub(super) x_med: f64,
+    pub(super) x_top: f64,
     pub(super) x_hi: f64,
     /// The oriented event the 0.5 point was put at.
     pub(super) x_b: f64,
@@ -42,10 +44,13 @@ pub(super) fn fit_events(
     let x_q = crate::stats::quantile_sorted(&x, q)?;
     let x_med = crate::stats::quantile_sorted(&x, 0.5)?;
     let x_hi = *x.last()?;
-    let x_b = x_hi + (margin * (x_hi - x_med)).max(options.gap(vital));
+    // From a high quantile, not the largest: one odd tick must not carry the curve with it.
+    let x_top = crate::stats::quantile_sorted(&x, options.half_quantile.clamp(0.5, 1.0))?.max(x_q);
+    let x_b = x_top + (margin * (x_top - x_med)).max(options.gap(vital));
     let mut fit = EventFit {
         x_q,
         x_med,
+        x_top,
         x_hi,
         x_b,
         constants: constants(vital, base, x_b, x_q, t),
@@ -103,6 +108,37 @@ pub(super) fn fit_events(
         fit.by_separation = true;
     }
     Some(fit)
+}
+
+/// The false-alarm rate ("P ≥ 0.5") of the fit's rule on runs it did not see: each nominal run
+/// in turn is left out, the vital fitted on the others' events (and every degraded event), and
+/// its own events scored under that fit; the alarms pooled over all held-out ticks. `None` with
+/// fewer than two runs with events.
+pub(super) fn leave_one_run_out_false_alarms(
+    vital: &dyn Vital,
+    base: &Profile,
+    per_run: &[Vec<f64>],
+    degraded: &[f64],
+    options: &FitOptions,
+) -> Option<f64> {
+    if per_run.iter().filter(|r| !r.is_empty()).count() < 2 {
+        return None;
+    }
+    let (mut alarms, mut ticks) = (0usize, 0usize);
+    for (i, held) in per_run.iter().enumerate() {
+        let others: Vec<f64> = per_run
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .flat_map(|(_, r)| r.iter().copied())
+            .collect();
+        let Some(f) = fit_events(vital, base, &others, degraded, options) else { continue };
+        let profile = with_constants(base, vital, &f.constants);
+        let ctx = profile.context(vital, 1.0);
+        alarms += held.iter().filter(|e| vital.p_suffering(&ctx, **e) >= 0.5).count();
+        ticks += held.len();
+    }
+    (ticks > 0).then(|| alarms as f64 / ticks as f64)
 }
 
 /// Separation of the raw events `nominal` and `degraded` under `profile`.

@@ -102,32 +102,35 @@ fn localisation_gain_puts_p_half_at_the_half_point_unless_the_quantile_forbids()
 }
 
 #[test]
-fn the_nominal_rule_sets_the_half_point_a_margin_beyond_the_largest_event() {
+fn the_nominal_rule_sets_the_half_point_a_margin_beyond_a_high_quantile_of_the_events() {
     let options = FitOptions::default();
     // A noisier laser: σ between 0.8 and 1.2 in normal operation.
     let events = spread(0.8, 1.2, 101);
     let v = vitals::by_id("laser_noise").unwrap();
     let f = fit_events(v, &husky(), &events, &[], &options).unwrap();
     assert!((f.x_q - 1.18).abs() < 1e-9 && (f.x_med - 1.0).abs() < 1e-9 && f.x_hi == 1.2, "{f:?}");
-    // margin · (x_hi − x_med) = 0.1, not below the laser's min gap of 0.1.
-    assert!((f.x_b - 1.3).abs() < 1e-9, "{f:?}");
+    // The 99th percentile of 101 evenly spread events: 0.8 + 0.4 · 0.99.
+    assert!((f.x_top - 1.196).abs() < 1e-9, "{f:?}");
+    // The min gap of 0.1 is above margin · (x_top − x_med) = 0.098.
+    assert!((f.x_b - 1.296).abs() < 1e-9, "{f:?}");
     assert!(!f.by_separation);
-    assert!((p_with("laser_noise", &f.constants, 1.3) - 0.5).abs() < 1e-3);
+    assert!((p_with("laser_noise", &f.constants, 1.296) - 0.5).abs() < 1e-3);
     assert!(p_with("laser_noise", &f.constants, f.x_q) <= 0.05 + 1e-12);
     let profile = with_constants(&husky(), v, &f.constants);
-    assert!((v.curve().half_point(&profile.context(v, 1.0)).unwrap() - 1.3).abs() < 1e-3);
+    assert!((v.curve().half_point(&profile.context(v, 1.0)).unwrap() - 1.296).abs() < 1e-3);
 
-    // A tight distribution: the min gap sets the distance.
+    // A tight distribution: the min gap sets the distance, from 0.95 + 0.05 · 0.99.
     let events = spread(0.95, 1.0, 50);
     let f = fit_events(v, &husky(), &events, &[], &options).unwrap();
-    assert!((f.x_b - 1.1).abs() < 1e-9, "{f:?}");
+    assert!((f.x_b - 1.0995).abs() < 1e-9, "{f:?}");
 
     // A slower robot approaching at 0.6 of the husky's speed: P = 0.5 at an approach of 0.5.
     let g = vitals::by_id("goal_progress").unwrap();
     let events = spread(0.6, 0.7, 60);
     let f = fit_events(g, &husky(), &events, &[], &options).unwrap();
-    assert!((f.x_hi + 0.6).abs() < 1e-9 && (f.x_b + 0.5).abs() < 1e-9, "{f:?}");
-    assert!(f.constants.contains(&("b", 0.5)), "{f:?}");
+    // Oriented: −0.7 … −0.6; the 99th percentile −0.601, then the min gap of 0.1.
+    assert!((f.x_hi + 0.6).abs() < 1e-9 && (f.x_b + 0.501).abs() < 1e-9, "{f:?}");
+    assert!(f.constants.contains(&("b", 0.501)), "{f:?}");
     assert!(p_with("goal_progress", &f.constants, 0.0) > 0.99, "a stop is now suffering");
     let above = events.iter().filter(|e| p_with("goal_progress", &f.constants, **e) > 0.05 + 1e-12).count();
     assert!(above <= 3, "{above} of 60 nominal events above the target");
@@ -141,6 +144,47 @@ fn the_nominal_rule_sets_the_half_point_a_margin_beyond_the_largest_event() {
         assert!((p_with("jerk", &f.constants, e) - 0.5).abs() < 2e-3, "{f:?}");
     }
     assert!(p_with("jerk", &f.constants, f.x_q) <= 0.05 + 1e-12);
+}
+
+#[test]
+fn one_outlier_tick_does_not_carry_the_half_point_with_it() {
+    let options = FitOptions::default();
+    let v = vitals::by_id("laser_noise").unwrap();
+    let clean = spread(0.8, 1.0, 100);
+    let mut with_outlier = clean.clone();
+    with_outlier.push(5.0);
+    let a = fit_events(v, &husky(), &clean, &[], &options).unwrap();
+    let b = fit_events(v, &husky(), &with_outlier, &[], &options).unwrap();
+    assert_eq!(b.x_hi, 5.0);
+    // The largest event moved by 4; the half point by less than a hundredth.
+    assert!((a.x_b - b.x_b).abs() < 0.01, "{a:?}\n{b:?}");
+    assert!(b.x_b < 1.2, "{b:?}");
+    // The outlier itself alarms, as a single odd tick should.
+    assert!(p_with("laser_noise", &b.constants, 5.0) > 0.5);
+}
+
+#[test]
+fn leave_one_run_out_false_alarms_score_each_run_on_a_fit_made_without_it() {
+    let options = FitOptions::default();
+    let v = vitals::by_id("laser_noise").unwrap();
+    // Three quiet runs and one noisier one: fitted without the noisy run, its events are
+    // above the half point the quiet runs give; fitted without a quiet run, the noisy run
+    // keeps the half point high, so the quiet runs do not alarm.
+    let quiet = spread(0.8, 1.0, 50);
+    let noisy = spread(1.3, 1.5, 50);
+    let runs = vec![quiet.clone(), quiet.clone(), quiet, noisy.clone()];
+    let loo = leave_one_run_out_false_alarms(v, &husky(), &runs, &[], &options).unwrap();
+    // Independently: the half point from the three quiet runs, and the noisy run's P under it.
+    let others: Vec<f64> = runs[..3].concat();
+    let f = fit_events(v, &husky(), &others, &[], &options).unwrap();
+    let noisy_alarms = noisy.iter().filter(|e| p_with("laser_noise", &f.constants, **e) >= 0.5).count();
+    assert_eq!(noisy_alarms, 50);
+    assert!((loo - 50.0 / 200.0).abs() < 1e-12, "{loo}");
+    // In sample, the fit on all four runs raises no alarm at all.
+    let all = runs.concat();
+    let f = fit_events(v, &husky(), &all, &[], &options).unwrap();
+    assert_eq!(all.iter().filter(|e| p_with("laser_noise", &f.constants, **e) >= 0.5).count(), 0);
+    assert!(leave_one_run_out_false_alarms(v, &husky(), &runs[..1], &[], &options).is_none());
 }
 
 #[test]
@@ -159,7 +203,7 @@ fn degraded_events_move_the_half_point_only_where_that_separates_better() {
     let options = FitOptions::default();
     let v = vitals::by_id("laser_noise").unwrap();
     let nominal = spread(0.8, 1.0, 100);
-    // Faults at 1.05–1.25: the nominal rule's 1.1 misses a quarter of them.
+    // Faults at 1.05–1.25: the nominal rule's 1.098 misses a quarter of them.
     let degraded = spread(1.05, 1.25, 40);
     let f = fit_events(v, &husky(), &nominal, &degraded, &options).unwrap();
     assert!(f.by_separation, "{f:?}");
@@ -171,7 +215,8 @@ fn degraded_events_move_the_half_point_only_where_that_separates_better() {
     // Faults the rule already separates perfectly: nothing to gain, the rule's point stays.
     let degraded = spread(1.5, 2.0, 40);
     let f = fit_events(v, &husky(), &nominal, &degraded, &options).unwrap();
-    assert!(!f.by_separation && (f.x_b - 1.1).abs() < 1e-9, "{f:?}");
+    // (The rule's point: the 99th percentile 0.998 plus the min gap.)
+    assert!(!f.by_separation && (f.x_b - 1.098).abs() < 1e-9, "{f:?}");
 
     // Faults a hair above the nominal quantile: reaching them would need a curve steeper
     // than allowed, which would lift P on every normal tick, so they are not chased.
@@ -187,6 +232,7 @@ fn options_out_of_range_are_refused_with_their_name() {
     assert!(bad(FitOptions { quantile: 0.3, ..Default::default() }).contains("quantile"));
     assert!(bad(FitOptions { target_p: 0.5, ..Default::default() }).contains("target P"));
     assert!(bad(FitOptions { margin: f64::NAN, ..Default::default() }).contains("margin"));
+    assert!(bad(FitOptions { half_quantile: 0.9, ..Default::default() }).contains("half quantile"));
     assert!(bad(FitOptions { vitals: vec!["pulse".into()], ..Default::default() }).contains("pulse"));
     assert!(FitOptions::default().validate().is_ok());
 }
