@@ -579,28 +579,31 @@ fn a_robot_cruising_at_the_husky_top_speed_gets_a_higher_max_speed_and_still_sho
 
 #[test]
 fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says_so() {
-    // Six clean runs of the light robot: its T_comp varies only with the phantom returns of its
-    // noisy laser, so whatever ρ the search finds in sample is mostly chance.
+    // Two trials per level of the terrain experiment: eight runs, few enough that the search
+    // fits their noise.
     let dir = tempfile::tempdir().expect("tempdir");
-    let nominal_dir = dir.path().join("nominal");
-    std::fs::create_dir_all(&nominal_dir).expect("mkdir");
+    sim::experiment(&SimConfig::default(), dir.path(), 2).expect("experiment");
     let base = husky();
-    let mut runs = Vec::new();
-    for s in 1..=6u64 {
-        let path = nominal_dir.join(format!("run_{s}.mcap"));
-        sim::simulate(&robot("nominal", 30 + s), &path).expect("simulate");
-        runs.push(analyse(&path, &base));
-    }
-    let refs: Vec<&Analysis> = runs.iter().collect();
+    let nominal_dir = dir.path().join("terrain_0.00");
+    let level_dirs: Vec<PathBuf> =
+        ["terrain_0.15", "terrain_0.30", "terrain_0.45"].iter().map(|l| dir.path().join(l)).collect();
+    let files = |d: &Path| robot_vitals::batch::collect_recordings(&[d.to_owned()]).expect("recordings");
+    let nominal: Vec<Analysis> = files(&nominal_dir).iter().map(|p| analyse(p, &base)).collect();
+    let degraded_runs: Vec<Analysis> =
+        level_dirs.iter().flat_map(|d| files(d)).map(|p| analyse(&p, &base)).collect();
+    let refs: Vec<&Analysis> = nominal.iter().collect();
+    let degraded: Vec<Degraded<'_>> =
+        degraded_runs.iter().map(|a| Degraded { analysis: a, windows: None }).collect();
     let options = FitOptions { maximise_rho: true, ..Default::default() };
-    let result = fit::fit_nominal(&refs, &base, &options);
+    let result = fit::fit(&refs, &degraded, &base, &options);
     print_fit(&result);
     let rho = result.rho.as_ref().expect("ρ search");
     let cv = rho.cross_validated.as_ref().expect("cross-validated");
     let (in_sample, held_out) = (rho.after.expect("in-sample ρ"), cv.rho.expect("held-out ρ"));
     println!("ρ: start {:?}, in-sample {in_sample:.3}, cross-validated {held_out:.3}", rho.before);
-    assert_eq!(cv.folds, 6);
-    assert!(held_out > in_sample + 0.1, "cross-validated {held_out} vs in-sample {in_sample}");
+    assert_eq!(cv.folds, 8);
+    // Each fold's search fits its seven runs' noise, and the held-out runs pay for it.
+    assert!(held_out > in_sample + 0.05, "cross-validated {held_out} vs in-sample {in_sample}");
     // The search kept the nominal bound: P at the 95th percentile of the nominal events.
     for v in &result.vitals {
         if let Some(p) = v.after.p_at_quantile {
@@ -617,6 +620,8 @@ fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says
     let output = Command::new(env!("CARGO_BIN_EXE_robot-vitals"))
         .arg("fit")
         .arg(&nominal_dir)
+        .arg("--degraded")
+        .args(&level_dirs)
         .args(["--base", "husky", "--maximise-rho", "--report", "--out"])
         .arg(&out)
         .output()
@@ -627,7 +632,7 @@ fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says
     let text = std::fs::read_to_string(&out).expect("read");
     let line = text.lines().find(|l| l.contains("ρ(average health, T_comp) search")).expect("ρ line");
     assert!(line.contains(&format!("in-sample {in_sample:.3}")), "{line}");
-    assert!(line.contains(&format!("cross-validated (6 folds over runs) {held_out:.3}")), "{line}");
+    assert!(line.contains(&format!("cross-validated (8 folds over runs) {held_out:.3}")), "{line}");
     assert!(stdout.contains(line.trim_start_matches("# ")), "{stdout}");
     assert_header_agrees(&out, &base);
 }

@@ -55,10 +55,10 @@ impl FitResult {
         )];
         if let Some(cv) = &r.cross_validated {
             h.push(if cv.better_than_start {
-                "The cross-validated ρ is better than the start's: the searched constants are written.".to_owned()
+                "The cross-validated ρ is better than the start's: the searched constants are written."
+                    .to_owned()
             } else {
-                "The cross-validated ρ is not better than the start's: the starting constants are written, the search's \
-                 in-sample ρ is overfitted."
+                "The cross-validated ρ is not better than the start's: the starting constants are written."
                     .to_owned()
             });
         }
