@@ -296,17 +296,84 @@ fn an_experiment_writes_levels_by_trials_and_t_comp_grows_with_the_rough_share()
         let analysis = analyse_file(&expected, &husky(), &mut |_| {}).expect("analyse").1;
         t_comp[level][t.trial - 1] = analysis.end().t_comp_s.expect("every trial reaches the goal");
     }
-    // The patches of a larger share contain those of a smaller one for the same trial, so
-    // T_comp cannot fall with the level; over the whole range it clearly rises.
+    // Every trial has its own seed, so the patches of one level no longer nest in the next's
+    // and T_comp need not rise trial by trial at each step; over the whole range it clearly
+    // rises for every trial.
     for trial in 0..2 {
-        for level in 1..4 {
-            assert!(t_comp[level][trial] >= t_comp[level - 1][trial], "{t_comp:?}");
-        }
         assert!(t_comp[3][trial] >= t_comp[0][trial] + 8.0, "{t_comp:?}");
     }
     let csv = std::fs::read_to_string(dir.path().join("experiment.csv")).expect("experiment.csv");
     assert_eq!(csv.lines().count(), 9);
-    assert!(csv.contains("terrain_0.45,2,2,terrain_0.45/trial_2.mcap,"), "{csv}");
+    // Trial k of level i has seed 1 + 2·i + k − 1: the last is 8, and no seed repeats.
+    assert!(csv.contains("terrain_0.45,2,8,terrain_0.45/trial_2.mcap,"), "{csv}");
+    let seeds: std::collections::BTreeSet<&str> =
+        csv.lines().skip(1).map(|l| l.split(',').nth(2).expect("seed")).collect();
+    assert_eq!(seeds.len(), 8, "{csv}");
+    // Ground truth beside every trial: the rough patches it crossed, none on a clean floor.
+    for t in &trials {
+        let windows = robot_vitals::fit::read_fault_windows(&t.report.path).expect("parse").expect("a file");
+        // Written in hundredths of a second, the simulation's step.
+        let truth = sim::fault_windows(&t.report);
+        assert_eq!(windows.len(), truth.len(), "{}", t.report.path.display());
+        for (w, e) in windows.iter().zip(&truth) {
+            assert!((w.0 - e.0).abs() < 0.006 && (w.1 - e.1).abs() < 0.006, "{w:?} vs {e:?}");
+        }
+        assert_eq!(windows.is_empty(), t.level == "terrain_0.00", "{}", t.report.path.display());
+    }
+}
+
+#[test]
+fn clean_runs_of_different_seeds_differ_by_more_than_the_start_delay() {
+    // Each seed drives at its own speed (±4 %) from its own heading, so over six seeds the
+    // arrival times spread wider than the planner's 0.1–0.5 s start delay could make them,
+    // and the analysis's T_comp (whole ticks) is not one value for all.
+    let runs: Vec<Run> = (1..=6).map(|seed| run(&SimConfig { seed, ..SimConfig::default() })).collect();
+    let arrivals: Vec<f64> = runs.iter().map(|r| r.report.goal_reached_s.expect("reached")).collect();
+    let spread =
+        arrivals.iter().copied().fold(f64::MIN, f64::max) - arrivals.iter().copied().fold(f64::MAX, f64::min);
+    assert!(spread > 1.0, "{arrivals:?}");
+    let t_comp: std::collections::BTreeSet<u64> =
+        runs.iter().map(|r| r.analysis.end().t_comp_s.expect("T_comp").to_bits()).collect();
+    assert!(t_comp.len() >= 2, "{arrivals:?}");
+    // And still none of them is an adverse event.
+    assert!(runs.iter().all(|r| r.analysis.adverse_events().is_empty()));
+}
+
+#[test]
+fn the_fault_file_of_a_stuck_run_covers_exactly_the_ticks_where_the_robot_is_held_still() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("stuck.mcap");
+    let report = sim::simulate(&scenario("stuck"), &path).expect("simulate");
+    let written = sim::write_fault_windows(&report).expect("write the fault windows");
+    assert_eq!(written, dir.path().join("stuck.faults.yaml"));
+    let windows = robot_vitals::fit::read_fault_windows(&path).expect("parse").expect("found beside it");
+    assert_eq!(windows, vec![(10.0, 25.0)]);
+    // In the analysis's time (seconds since the goal message): the raw odometry, which has no
+    // noise, stays put over (k − 1, k] exactly on the ticks whose second lies in the window.
+    let a = analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
+    let ticks = a.ticks();
+    let at = |k: usize| ticks.raw[k].map(|p| (p.x, p.y)).expect("raw odometry");
+    let still: Vec<usize> = (1..a.len()).filter(|&k| at(k) == at(k - 1)).collect();
+    let (start, end) = windows[0];
+    let inside: Vec<usize> = (1..a.len()).filter(|&k| (k - 1) as f64 >= start && k as f64 <= end).collect();
+    assert_eq!(still, inside);
+    // A nominal run's file is an empty list.
+    let nominal = dir.path().join("nominal.mcap");
+    let report = sim::simulate(&SimConfig::default(), &nominal).expect("simulate");
+    sim::write_fault_windows(&report).expect("write");
+    assert_eq!(robot_vitals::fit::read_fault_windows(&nominal).expect("parse"), Some(vec![]));
+}
+
+#[test]
+fn overlapping_episodes_merge_into_one_fault_window() {
+    let config = SimConfig {
+        stuck_window: Window::new(12.0, 16.0),
+        slip_window: Window::new(15.0, 20.0),
+        noise_window: Window::new(30.0, 31.0),
+        ..scenario("laser-noise,high-friction,stuck")
+    };
+    let r = run(&config);
+    assert_eq!(sim::fault_windows(&r.report), vec![(12.0, 20.0), (30.0, 31.0)]);
 }
 
 #[test]
@@ -358,6 +425,10 @@ fn simulate_on_the_command_line_writes_what_analyze_reads() {
     assert!(text.contains("high-friction") && text.contains("wheels slip 40 %"), "{text}");
     let analysis = analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
     assert_eq!(p(&analysis, "localisation", 10), 1.0);
+    // The ground truth beside it, in the format `fit` and `evaluate` read.
+    let faults = dir.path().join("cli.faults.yaml");
+    assert!(text.contains(&format!("wrote {}", faults.display())), "{text}");
+    assert_eq!(robot_vitals::fit::read_fault_windows(&path).expect("parse"), Some(vec![(5.0, 15.0)]));
 
     let bad = cli().args(["simulate", "--scenario", "mud"]).arg(&path).output().expect("run");
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));

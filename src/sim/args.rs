@@ -21,7 +21,8 @@ pub struct SimulateArgs {
     /// robot arrives).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// laser-noise: σ of the Gaussian noise added to the ranges, metres [default: 0.2].
+    /// laser-noise: the Gaussian noise added to each range grows with it, σ = SCALE·r (the σ at
+    /// 1 m, metres) [default: 0.15].
     #[arg(long)]
     pub noise_scale: Option<f64>,
     /// laser-noise: when, START:END in seconds [default: 7:14].
@@ -50,7 +51,8 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub floor_jolt: Option<f64>,
     /// Write an experiment into this directory instead: four levels of the scenario's
-    /// degradation × `--trials`, as DIR/<level>/trial_<k>.mcap, and DIR/experiment.csv.
+    /// degradation × `--trials`, as DIR/<level>/trial_<k>.mcap (each trial its own seed, its
+    /// fault windows beside it as trial_<k>.faults.yaml), and DIR/experiment.csv.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sample_data"])]
     pub experiment: Option<PathBuf>,
     /// Trials per level of an experiment.

@@ -1,10 +1,14 @@
 //! Experiments after the paper's (levels of one degradation × trials, so that T_comp and the
-//! health can be compared across levels) and the shipped sample recordings.
+//! health can be compared across levels) and the shipped sample recordings, each recording
+//! with its ground truth beside it (`<stem>.faults.yaml`, [`super::write_fault_windows`]).
 
 use std::io::Write as _;
 use std::path::Path;
 
-use super::{Condition, Scenario, SimConfig, SimError, SimReport, Window, simulate};
+use super::{Condition, Scenario, SimConfig, SimError, SimReport, Window, simulate, write_fault_windows};
+
+/// The `laser-noise` levels: σ per metre of range ([`SimConfig::noise_scale_m`]).
+pub const NOISE_LEVELS: [f64; 4] = [0.0, 0.075, 0.15, 0.225];
 
 /// One level of an experiment: its directory name and what it simulates.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,8 +39,8 @@ pub fn levels(base: &SimConfig) -> Vec<Level> {
         c
     };
     match condition {
-        Condition::LaserNoise => [0.0, 0.1, 0.2, 0.3]
-            .map(|n| Level { name: format!("noise_{n:.2}m"), config: with(&|c| c.noise_scale_m = n) })
+        Condition::LaserNoise => NOISE_LEVELS
+            .map(|n| Level { name: format!("noise_{n:.3}"), config: with(&|c| c.noise_scale_m = n) })
             .to_vec(),
         Condition::HighFriction => [0.0, 0.25, 0.5, 0.75]
             .map(|s| Level { name: format!("slip_{s:.2}"), config: with(&|c| c.slip = s) })
@@ -68,8 +72,11 @@ pub struct TrialReport {
 }
 
 /// Writes `trials` recordings per level of [`levels`]`(base)` as `dir/<level>/trial_<k>.mcap`,
-/// and `dir/experiment.csv` listing them. Trial k has seed `base.seed + k − 1` at every level,
-/// so the levels of one trial share their noise and (for uneven terrain) nest their patches.
+/// each with its fault-window file, and `dir/experiment.csv` listing them. Every trial of
+/// every level has a seed of its own (`base.seed` + level index × `trials` + k − 1), so that
+/// the levels are independent samples: with one seed per trial across the levels, the trials
+/// of one level would share their noise, speed and (for uneven terrain) nested patches with
+/// those of the next, and a trend across levels would be partly built in.
 pub fn experiment(base: &SimConfig, dir: &Path, trials: usize) -> Result<Vec<TrialReport>, SimError> {
     if trials == 0 {
         return Err(SimError::Config("an experiment needs at least one trial".into()));
@@ -79,12 +86,14 @@ pub fn experiment(base: &SimConfig, dir: &Path, trials: usize) -> Result<Vec<Tri
         move |source| SimError::Io { path, source }
     };
     let mut out = Vec::new();
-    for level in levels(base) {
+    for (index, level) in levels(base).into_iter().enumerate() {
         let level_dir = dir.join(&level.name);
         std::fs::create_dir_all(&level_dir).map_err(io(&level_dir))?;
         for trial in 1..=trials {
-            let config = SimConfig { seed: base.seed.wrapping_add(trial as u64 - 1), ..level.config.clone() };
+            let seed = base.seed.wrapping_add((index * trials + trial - 1) as u64);
+            let config = SimConfig { seed, ..level.config.clone() };
             let report = simulate(&config, &level_dir.join(format!("trial_{trial}.mcap")))?;
+            write_fault_windows(&report)?;
             out.push(TrialReport { level: level.name.clone(), trial, report });
         }
     }
@@ -118,12 +127,17 @@ pub fn sample_configs() -> Vec<(&'static str, SimConfig)> {
     ]
 }
 
-/// Writes the sample recordings of [`sample_configs`] into `dir` as `<stem>.mcap`.
+/// Writes the sample recordings of [`sample_configs`] into `dir` as `<stem>.mcap`, each with
+/// its fault-window file.
 pub fn sample_data(dir: &Path) -> Result<Vec<SimReport>, SimError> {
     std::fs::create_dir_all(dir).map_err(|source| SimError::Io { path: dir.to_owned(), source })?;
     sample_configs()
         .into_iter()
-        .map(|(stem, config)| simulate(&config, &dir.join(format!("{stem}.mcap"))))
+        .map(|(stem, config)| {
+            let report = simulate(&config, &dir.join(format!("{stem}.mcap")))?;
+            write_fault_windows(&report)?;
+            Ok(report)
+        })
         .collect()
 }
 
@@ -137,7 +151,7 @@ mod tests {
         let l = levels(&base);
         assert_eq!(l.len(), 4);
         assert_eq!(l[0].config.noise_scale_m, 0.0);
-        assert_eq!(l[3].name, "noise_0.30m");
+        assert_eq!(l[3].name, format!("noise_{:.3}", NOISE_LEVELS[3]));
         let nominal = levels(&SimConfig::default());
         assert!(nominal[2].config.scenario.has(Condition::UnevenTerrain));
         assert_eq!(nominal[2].config.terrain_share, 0.3);

@@ -61,6 +61,15 @@ const DEFAULT_LIMIT_S: f64 = 600.0;
 /// The planner takes this long (uniform, seconds) from a goal to its first velocity command,
 /// so that the trials of one level differ a little even on a clean floor.
 const PLANNING_DELAY_S: std::ops::Range<f64> = 0.1..0.5;
+/// The default `laser-noise` scale: σ = 0.15·r, 19 cm at the lane's 1.25 m from the boxes,
+/// 75 cm at 5 m.
+pub const DEFAULT_NOISE_SCALE: f64 = 0.15;
+/// Each run's cruising speed is the configured one times a factor drawn uniformly from
+/// 1 ± this (a driver, a battery, a tyre pressure of its own).
+pub const SPEED_VARIATION: f64 = 0.04;
+/// Each run starts with its heading off the lane by a draw of this σ, radians (the robot is
+/// set down by hand).
+pub const HEADING_VARIATION_RAD: f64 = 0.05;
 /// Longest recording the simulator writes, seconds (a day).
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// The husky profile's goal tolerance, metres: [`SimReport::goal_reached_s`] uses it so that it
@@ -95,7 +104,8 @@ pub struct SimConfig {
     /// Length of the recording, seconds: required in spirit for a patrol (default 600 s); for a
     /// point-to-point run a limit (default: 2 s after arrival, at most 600 s).
     pub duration_s: Option<f64>,
-    /// `laser-noise`: σ of the Gaussian noise added to every range, metres.
+    /// `laser-noise`: the added Gaussian noise per metre of range, σ = `noise_scale_m`·r (so
+    /// the σ at a range of 1 m, metres), as the paper's Gazebo noise plugin adds it.
     pub noise_scale_m: f64,
     /// `laser-noise`: when the noise is on.
     pub noise_window: Window,
@@ -125,7 +135,7 @@ impl Default for SimConfig {
             scenario: Scenario::nominal(),
             seed: 1,
             duration_s: None,
-            noise_scale_m: 0.2,
+            noise_scale_m: DEFAULT_NOISE_SCALE,
             noise_window: Window::new(7.0, 14.0),
             terrain_share: 0.3,
             slip: 0.5,
@@ -152,8 +162,8 @@ impl SimConfig {
         {
             return bad(format!("duration {d} s: expected 0 < duration ≤ {MAX_DURATION_S} s"));
         }
-        if !(self.noise_scale_m.is_finite() && (0.0..=20.0).contains(&self.noise_scale_m)) {
-            return bad(format!("noise scale {} m: expected 0–20 m", self.noise_scale_m));
+        if !(self.noise_scale_m.is_finite() && (0.0..=2.0).contains(&self.noise_scale_m)) {
+            return bad(format!("noise scale {}: expected 0–2 (σ per metre of range)", self.noise_scale_m));
         }
         if !(0.0..=1.0).contains(&self.terrain_share) {
             return bad(format!("terrain share {}: expected 0–1", self.terrain_share));
@@ -275,6 +285,7 @@ struct Streams {
     jolts: ChaCha8Rng,
     planner: ChaCha8Rng,
     floor: ChaCha8Rng,
+    trial: ChaCha8Rng,
 }
 
 impl Streams {
@@ -292,7 +303,25 @@ impl Streams {
             jolts: stream(5),
             planner: stream(6),
             floor: stream(7),
+            trial: stream(8),
         }
+    }
+}
+
+/// How one run's robot differs from the nominal one, drawn once from its own stream so that
+/// no other draw moves.
+struct TrialVariation {
+    speed_factor: f64,
+    heading_offset_rad: f64,
+}
+
+impl TrialVariation {
+    fn draw(rng: &mut ChaCha8Rng) -> Self {
+        let speed_factor = 1.0 + rng.random_range(-SPEED_VARIATION..=SPEED_VARIATION);
+        // Clipped at 3σ so that a rare draw cannot point the robot at a wall.
+        let heading_offset_rad =
+            (HEADING_VARIATION_RAD * rng.sample::<f64, _>(StandardNormal)).clamp(-0.15, 0.15);
+        Self { speed_factor, heading_offset_rad }
     }
 }
 
@@ -339,7 +368,7 @@ fn window_episodes(config: &SimConfig, duration_s: f64) -> Vec<Episode> {
         s.has(Condition::LaserNoise) && config.noise_scale_m > 0.0,
         config.noise_window,
         Condition::LaserNoise,
-        format!("Gaussian range noise σ = {} m on every beam", config.noise_scale_m),
+        format!("Gaussian range noise σ = {}·r on every beam", config.noise_scale_m),
     );
     push(
         s.has(Condition::HighFriction) && config.slip > 0.0,
@@ -369,8 +398,12 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
 
     let mut recorder = Recorder::create(path)?;
     let heading = (arena.goal_m[1] - arena.start_m[1]).atan2(arena.goal_m[0] - arena.start_m[0]);
-    let mut robot = Robot::at(arena.start_m, heading);
-    let speed = config.speed_m_per_s;
+    // This trial's own driver: a cruising speed and a starting heading a little off the
+    // nominal ones, so that clean runs of different seeds differ by more than the planner's
+    // start delay (and their T_comp are not all tied).
+    let variation = TrialVariation::draw(&mut rng.trial);
+    let mut robot = Robot::at(arena.start_m, heading + variation.heading_offset_rad);
+    let speed = config.speed_m_per_s * variation.speed_factor;
     let mut control = Controller { from_m: arena.start_m, goal_m: arena.goal_m, speed_m_per_s: speed };
     let mut clearance_factor = 1.0;
     let mut jolts = Jolts::new(ROUGH_JOLT_M_PER_S2, ROUGH_VIBRATION_M_PER_S2);
@@ -462,13 +495,13 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
             recorder.write(Topic::FusedOdometry, t_ns, &fused)?;
         }
         if step.is_multiple_of(SCAN_EVERY) {
-            let extra = if scenario.has(Condition::LaserNoise) && config.noise_window.contains(t_s) {
+            let scale = if scenario.has(Condition::LaserNoise) && config.noise_window.contains(t_s) {
                 config.noise_scale_m
             } else {
                 0.0
             };
-            let sigma = config.range_noise_m.hypot(extra);
-            let ranges = sensors::scan_ranges(&arena, &robot.truth, sigma, &mut rng.laser);
+            let noise = sensors::RangeNoise { own_m: config.range_noise_m, scale };
+            let ranges = sensors::scan_ranges(&arena, &robot.truth, noise, &mut rng.laser);
             let ahead = sensors::clearance_ahead_m(&ranges, CLEARANCE_CONE_RAD);
             let target = ((ahead - SLOW_MARGIN_M) / SLOW_SPAN_M).clamp(MIN_CLEARANCE_FACTOR, 1.0);
             let period_s = SCAN_EVERY as f64 * STEP_S;
@@ -513,6 +546,48 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
         goal_reached_s,
         episodes,
     })
+}
+
+/// The ground truth of a run: the episodes' windows `[start_s, end_s]`, seconds since the
+/// first message (which is the goal message, so t_s of the analysis), sorted, with those that
+/// overlap or touch merged (the run was degraded throughout); empty for a nominal run.
+pub fn fault_windows(report: &SimReport) -> Vec<(f64, f64)> {
+    let mut windows: Vec<(f64, f64)> = report.episodes.iter().map(|e| (e.start_s, e.end_s)).collect();
+    windows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(windows.len());
+    for (start, end) in windows {
+        match out.last_mut() {
+            Some(last) if start <= last.1 => last.1 = last.1.max(end),
+            _ => out.push((start, end)),
+        }
+    }
+    out
+}
+
+/// Where the fault-window file of the recording at `path` goes: `<stem>.faults.yaml` beside it,
+/// the first name `fit` and `evaluate` look for.
+pub fn fault_windows_path(path: &Path) -> PathBuf {
+    path.with_extension("faults.yaml")
+}
+
+/// Writes [`fault_windows`] of `report` beside its recording ([`fault_windows_path`]) as the
+/// YAML list `fit` and `evaluate` read, `[]` for a nominal run; returns the file written.
+pub fn write_fault_windows(report: &SimReport) -> Result<PathBuf, SimError> {
+    let path = fault_windows_path(&report.path);
+    // Hundredths of a second: the simulation step, so nothing is lost.
+    let round = |t: f64| (t * 100.0).round() / 100.0;
+    let pairs: Vec<String> =
+        fault_windows(report).iter().map(|(a, b)| format!("[{}, {}]", round(*a), round(*b))).collect();
+    let name = report.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let text = format!(
+        "# {name} ({}, seed {}): when the run was degraded, [start_s, end_s] in seconds since the\n\
+         # first goal message, from the simulation's own schedule.\n[{}]\n",
+        report.scenario,
+        report.seed,
+        pairs.join(", ")
+    );
+    std::fs::write(&path, text).map_err(|source| SimError::Io { path: path.clone(), source })?;
+    Ok(path)
 }
 
 fn rough_episode(start_s: f64, end_s: f64) -> Episode {

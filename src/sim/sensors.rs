@@ -36,20 +36,37 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
     rng.sample::<f64, _>(StandardNormal)
 }
 
-/// One scan from `pose`: ray-cast ranges with Gaussian noise of `sigma_m` (the laser's own noise
-/// and any added), in whole millimetres, clamped to the valid range; beams with no return within
-/// it are `inf`.
-pub fn scan_ranges(arena: &Arena, pose: &Pose2, sigma_m: f64, rng: &mut ChaCha8Rng) -> Vec<f32> {
+/// The noise on a laser's ranges: its own, constant σ, and an added σ proportional to the range
+/// (σ = `scale`·r, as the paper's Gazebo noise plugin draws it), the two independent.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RangeNoise {
+    /// The laser's own σ, metres, whatever the range.
+    pub own_m: f64,
+    /// The added σ per metre of range (σ = `scale`·r; 0: none).
+    pub scale: f64,
+}
+
+impl RangeNoise {
+    /// σ of a return at range `r_m`, metres.
+    pub fn sigma_m(&self, r_m: f64) -> f64 {
+        self.own_m.hypot(self.scale * r_m)
+    }
+}
+
+/// One scan from `pose`: ray-cast ranges with Gaussian noise of σ `noise.sigma_m(r)` at true
+/// range r, in whole millimetres, clipped to the sensor's range [`RANGE_MIN_M`, `RANGE_MAX_M`]
+/// (a beam that hits something reports a range, however noisy); beams with no return within
+/// the range are `inf`.
+pub fn scan_ranges(arena: &Arena, pose: &Pose2, noise: RangeNoise, rng: &mut ChaCha8Rng) -> Vec<f32> {
     (0..BEAMS)
         .map(|i| {
             let angle = pose.yaw + ANGLE_MIN_RAD + i as f64 * ANGLE_INCREMENT_RAD;
             match arena.cast([pose.x, pose.y], angle, RANGE_MAX_M) {
                 Some(r) => {
-                    let noisy = r + sigma_m * normal(rng);
+                    let noisy = (r + noise.sigma_m(r) * normal(rng)).clamp(RANGE_MIN_M, RANGE_MAX_M);
                     // Whole millimetres, as the LMS-111 reports them (which also lets zstd
                     // compress the scans by a third).
-                    let mm = (noisy.max(RANGE_MIN_M) * 1000.0).round() / 1000.0;
-                    if noisy > RANGE_MAX_M { f32::INFINITY } else { mm as f32 }
+                    ((noisy * 1000.0).round() / 1000.0) as f32
                 }
                 None => f32::INFINITY,
             }
@@ -191,7 +208,7 @@ mod tests {
     fn a_scan_has_541_beams_over_270_degrees_and_sees_the_south_wall() {
         let arena = Arena::hall();
         let pose = Pose2 { x: arena.start_m[0], y: arena.start_m[1], yaw: 0.0 };
-        let ranges = scan_ranges(&arena, &pose, 0.0, &mut ChaCha8Rng::seed_from_u64(1));
+        let ranges = scan_ranges(&arena, &pose, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(ranges.len(), BEAMS);
         let msg = laser_scan(0, ranges.clone(), 0.1);
         assert!((msg.angle_max - 2.356_194).abs() < 1e-5 && (msg.angle_min + 2.356_194).abs() < 1e-5);
@@ -200,5 +217,39 @@ mod tests {
         // Straight ahead the east wall is 22.5 m away: no return.
         assert!(ranges[270].is_infinite());
         assert!((clearance_ahead_m(&ranges, 1.0) - 1.25 / 1.0f64.sin()).abs() < 0.02);
+    }
+
+    #[test]
+    fn added_noise_grows_with_the_range_and_stays_within_the_sensor() {
+        // From the start the south wall is 1.25 m away (beam 90); compare the spread of that beam
+        // and of the farthest return within 8 m (far from the clip at 20 m) over many scans
+        // with σ = hypot(own, scale·r), and a large scale with the sensor's ends.
+        let arena = Arena::hall();
+        let pose = Pose2 { x: arena.start_m[0], y: arena.start_m[1], yaw: 0.0 };
+        let clean = scan_ranges(&arena, &pose, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
+        let noise = RangeNoise { own_m: 0.004, scale: 0.1 };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let scans: Vec<Vec<f32>> = (0..400).map(|_| scan_ranges(&arena, &pose, noise, &mut rng)).collect();
+        let far = (0..BEAMS).filter(|i| clean[*i] < 8.0).max_by(|a, b| clean[*a].total_cmp(&clean[*b]));
+        let far = far.expect("a finite beam");
+        for beam in [90, far] {
+            let r = clean[beam] as f64;
+            let v: Vec<f64> = scans.iter().map(|s| s[beam] as f64).collect();
+            assert!(v.iter().all(|x| (RANGE_MIN_M..=RANGE_MAX_M).contains(x)), "beam {beam}");
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+            let expected = noise.sigma_m(r);
+            assert!(
+                r > 1.0 && (sd - expected).abs() < 0.12 * expected,
+                "beam {beam} at {r} m: sd {sd}, σ {expected}"
+            );
+        }
+        assert!((noise.sigma_m(10.0) - 0.004f64.hypot(1.0)).abs() < 1e-12);
+        let wild = scan_ranges(&arena, &pose, RangeNoise { own_m: 0.0, scale: 2.0 }, &mut rng);
+        assert!(wild.iter().filter(|r| r.is_finite()).all(|r| (0.05..=20.0).contains(r)));
+        assert_eq!(
+            wild.iter().filter(|r| r.is_finite()).count(),
+            clean.iter().filter(|r| r.is_finite()).count()
+        );
     }
 }
