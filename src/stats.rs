@@ -1,5 +1,5 @@
-//! The few statistics `batch` and `fit` need: Spearman's rank correlation with its p-value, and
-//! quantiles.
+//! The few statistics `batch`, `fit` and `evaluate` need: Spearman's rank correlation with its
+//! p-value, the Jonckheere–Terpstra test for a trend across ordered groups, and quantiles.
 //!
 //! Spearman's ρ is Pearson's correlation of the ranks, ties taking the average of the ranks
 //! they span (as `scipy.stats.spearmanr` does). Its two-sided p-value, for the null hypothesis
@@ -175,6 +175,93 @@ fn exact_p(rx: &[f64], ry: &[f64], rho: f64) -> f64 {
     hits as f64 / total as f64
 }
 
+/// The Jonckheere–Terpstra test of ordered groups for a decreasing trend.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Jonckheere {
+    /// J = Σ over pairs of groups i < j (in the given order) of the pairs (x in i, y in j)
+    /// with y > x, a tie counting one half.
+    pub statistic: f64,
+    /// E[J] under the null hypothesis (the groups are one population): (N² − Σ nᵢ²)/4.
+    pub mean: f64,
+    /// Var[J] under the null, with the correction for ties (Hollander & Wolfe 2014, §6.2).
+    pub variance: f64,
+    /// (J − E[J]) / √Var[J], without continuity correction.
+    pub z: f64,
+    /// One-sided p-value for a *decreasing* trend (values fall from the first group to the
+    /// last), from the normal approximation: Φ(z), small when J is small.
+    pub p_value: f64,
+    /// Number of values.
+    pub n: usize,
+    /// Number of groups that hold a value.
+    pub groups: usize,
+}
+
+/// The Jonckheere–Terpstra test on `groups`, in the order of the alternative (increasing
+/// level), for a decreasing trend: J, its mean and tie-corrected variance under the null, and
+/// the one-sided normal-approximation p-value Φ((J − E)/√Var). `None` with fewer than two
+/// non-empty groups, a value that is not finite, or a variance of zero (every value tied).
+///
+/// Var[J] = [N(N−1)(2N+5) − Σ nᵢ(nᵢ−1)(2nᵢ+5) − Σ tₖ(tₖ−1)(2tₖ+5)]/72
+///        + [Σ nᵢ(nᵢ−1)(nᵢ−2)]·[Σ tₖ(tₖ−1)(tₖ−2)] / [36 N(N−1)(N−2)]
+///        + [Σ nᵢ(nᵢ−1)]·[Σ tₖ(tₖ−1)] / [8 N(N−1)],
+/// nᵢ the group sizes, tₖ the sizes of the groups of tied values: the variance of J over every
+/// permutation of the values among the groups, which the tests check by enumeration.
+pub fn jonckheere_decreasing(groups: &[Vec<f64>]) -> Option<Jonckheere> {
+    let groups: Vec<&Vec<f64>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    if groups.len() < 2 || groups.iter().any(|g| g.iter().any(|v| !v.is_finite())) {
+        return None;
+    }
+    let mut statistic = 0.0;
+    for (i, a) in groups.iter().enumerate() {
+        for b in &groups[i + 1..] {
+            for x in a.iter() {
+                for y in b.iter() {
+                    statistic += match y.total_cmp(x) {
+                        std::cmp::Ordering::Greater => 1.0,
+                        std::cmp::Ordering::Equal => 0.5,
+                        std::cmp::Ordering::Less => 0.0,
+                    };
+                }
+            }
+        }
+    }
+    let sizes: Vec<f64> = groups.iter().map(|g| g.len() as f64).collect();
+    let mut all: Vec<f64> = groups.iter().flat_map(|g| g.iter().copied()).collect();
+    all.sort_by(f64::total_cmp);
+    let mut ties = Vec::new();
+    let mut i = 0;
+    while i < all.len() {
+        let j = all[i..].iter().take_while(|v| **v == all[i]).count();
+        ties.push(j as f64);
+        i += j;
+    }
+    let n = all.len() as f64;
+    let sum = |v: &[f64], f: &dyn Fn(f64) -> f64| v.iter().map(|x| f(*x)).sum::<f64>();
+    let a = |x: f64| x * (x - 1.0) * (2.0 * x + 5.0);
+    let b = |x: f64| x * (x - 1.0) * (x - 2.0);
+    let c = |x: f64| x * (x - 1.0);
+    let mean = (n * n - sum(&sizes, &|x| x * x)) / 4.0;
+    let mut variance = (a(n) - sum(&sizes, &a) - sum(&ties, &a)) / 72.0;
+    if n > 2.0 {
+        variance += sum(&sizes, &b) * sum(&ties, &b) / (36.0 * b(n));
+    }
+    variance += sum(&sizes, &c) * sum(&ties, &c) / (8.0 * c(n));
+    if !(variance > 0.0) {
+        return None;
+    }
+    let z = (statistic - mean) / variance.sqrt();
+    let normal = statrs::distribution::Normal::standard();
+    Some(Jonckheere {
+        statistic,
+        mean,
+        variance,
+        z,
+        p_value: normal.cdf(z).clamp(0.0, 1.0),
+        n: all.len(),
+        groups: groups.len(),
+    })
+}
+
 /// The `q`-quantile (0–1) of `sorted` (ascending), interpolating linearly between order
 /// statistics (numpy's default, Hyndman–Fan type 7). `None` for an empty sample.
 pub fn quantile_sorted(sorted: &[f64], q: f64) -> Option<f64> {
@@ -327,6 +414,93 @@ mod tests {
         assert!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).is_none());
         assert!(spearman(&[1.0, f64::NAN, 3.0], &[1.0, 2.0, 3.0]).is_none());
         assert!(spearman(&[1.0, 2.0, 3.0], &[1.0, 2.0]).is_none());
+    }
+
+    /// J of `groups` from its definition, and the mean and variance of J over every
+    /// permutation of the values among groups of the same sizes (Heap's algorithm).
+    fn jonckheere_by_enumeration(groups: &[Vec<f64>]) -> (f64, f64, f64) {
+        fn j(values: &[f64], sizes: &[usize]) -> f64 {
+            let mut bounds = vec![0];
+            for n in sizes {
+                bounds.push(bounds.last().unwrap() + n);
+            }
+            let mut s = 0.0;
+            for gi in 0..sizes.len() {
+                for gj in gi + 1..sizes.len() {
+                    for x in &values[bounds[gi]..bounds[gi + 1]] {
+                        for y in &values[bounds[gj]..bounds[gj + 1]] {
+                            s += if y > x {
+                                1.0
+                            } else if y == x {
+                                0.5
+                            } else {
+                                0.0
+                            };
+                        }
+                    }
+                }
+            }
+            s
+        }
+        let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
+        let mut v: Vec<f64> = groups.concat();
+        let observed = j(&v, &sizes);
+        let mut all = vec![j(&v, &sizes)];
+        let mut c = vec![0usize; v.len()];
+        let mut i = 1;
+        while i < v.len() {
+            if c[i] < i {
+                if i % 2 == 0 {
+                    v.swap(0, i)
+                } else {
+                    v.swap(c[i], i)
+                }
+                all.push(j(&v, &sizes));
+                c[i] += 1;
+                i = 1;
+            } else {
+                c[i] = 0;
+                i += 1;
+            }
+        }
+        let mean = all.iter().sum::<f64>() / all.len() as f64;
+        let var = all.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / all.len() as f64;
+        (observed, mean, var)
+    }
+
+    #[test]
+    fn jonckheere_matches_its_definition_and_the_permutation_variance_with_ties() {
+        // Three groups with ties within and across them (5 three times, 2 three times).
+        let groups = vec![vec![4.0, 5.0, 5.0], vec![3.0, 5.0, 2.0], vec![1.0, 2.0]];
+        let jt = jonckheere_decreasing(&groups).unwrap();
+        let (j, mean, var) = jonckheere_by_enumeration(&groups);
+        assert_eq!(jt.statistic, j);
+        assert!(close(jt.mean, mean, 1e-9) && close(jt.variance, var, 1e-9), "{jt:?} vs {mean} {var}");
+        // The same numbers from an independent Python brute force over all 8! permutations,
+        // with Φ from math.erf: J = 2.5, E = 10.5, Var = 13.339285714285714,
+        // z = −2.1904013557024014, p = Φ(z) = 0.014247570897537865.
+        assert_eq!((jt.statistic, jt.mean, jt.n, jt.groups), (2.5, 10.5, 8, 3));
+        assert!(close(jt.variance, 13.339_285_714_285_714, 1e-12));
+        assert!(close(jt.z, -2.190_401_355_702_401_4, 1e-12));
+        assert!(close(jt.p_value, 0.014_247_570_897_537_865, 1e-12));
+    }
+
+    #[test]
+    fn jonckheere_without_ties_uses_the_plain_variance_and_sees_no_trend_upwards() {
+        // No ties: Var = [N²(2N+3) − Σ nᵢ²(2nᵢ+3)]/72 = (81·21 − 3·81)/72 = 20.25. Python brute
+        // force over 9! permutations: J = 2, z = −2.5555555555555554, p = 0.0053009217842432954.
+        let falling = vec![vec![9.1, 8.4, 7.7], vec![8.0, 6.2, 5.5], vec![6.0, 4.9, 3.3]];
+        let jt = jonckheere_decreasing(&falling).unwrap();
+        assert_eq!((jt.statistic, jt.mean, jt.variance), (2.0, 13.5, 20.25));
+        assert!(close(jt.p_value, 0.005_300_921_784_243_295_4, 1e-12));
+        // The groups reversed rise: the one-sided test for a fall finds none (p near 1).
+        let rising: Vec<Vec<f64>> = falling.iter().rev().cloned().collect();
+        assert!(jonckheere_decreasing(&rising).unwrap().p_value > 0.99);
+        // Undefined: one group, an empty group only, all values tied, a NaN.
+        assert!(jonckheere_decreasing(&[vec![1.0, 2.0]]).is_none());
+        assert!(jonckheere_decreasing(&[vec![1.0, 2.0], vec![]]).is_none());
+        assert!(jonckheere_decreasing(&[vec![1.0, 1.0], vec![1.0]]).is_none());
+        assert!(jonckheere_decreasing(&[vec![1.0, f64::NAN], vec![2.0]]).is_none());
     }
 
     #[test]
