@@ -89,6 +89,23 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         label_depth: usize,
     },
+    /// Test the health and each vital on ground truth: detection of the fault windows in
+    /// `<recording>.faults.yaml`, false alarms, delay; ρ(average health, T_comp) with each vital
+    /// left out and per combine mode × alarm rule; the trend across levels (Jonckheere–Terpstra).
+    Evaluate {
+        /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        /// A profile file, or a built-in profile: husky, turtlebot.
+        #[arg(long, short, default_value = "husky")]
+        profile: String,
+        /// Write the report as JSON to this file.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// An event that starts this many seconds after a fault window still catches it.
+        #[arg(long, default_value_t = crate::evaluate::DEFAULT_GRACE_S)]
+        grace: f64,
+    },
     /// Fit a profile to a new robot from its own recordings: nominal runs set where each vital's
     /// P curve sits; degraded runs (or `<recording>.faults.yaml` windows) sharpen it.
     Fit {
@@ -185,7 +202,10 @@ fn simulate(args: crate::sim::SimulateArgs) -> Result<()> {
         }
         println!("wrote {}", dir.join("experiment.csv").display());
     } else if let Some(out) = &args.out {
-        print!("{}", crate::sim::simulate(&config, out)?);
+        let report = crate::sim::simulate(&config, out)?;
+        print!("{report}");
+        // The ground truth beside the recording, for `evaluate` and `fit`.
+        println!("wrote {}", crate::sim::write_fault_windows(&report)?.display());
     }
     Ok(())
 }
@@ -262,6 +282,22 @@ fn batch(
     }
     if result.rows.is_empty() {
         anyhow::bail!("no recording could be analysed");
+    }
+    Ok(())
+}
+
+fn evaluate(inputs: &[PathBuf], profile: &str, out: Option<PathBuf>, grace_s: f64) -> Result<()> {
+    crate::evaluate::check_grace(grace_s)?;
+    let (profile, source) = load_profile(profile)?;
+    let files = crate::batch::collect_recordings(inputs)?;
+    let bar = count_bar("analysing", files.len());
+    let (runs, failures) = crate::evaluate::load(&files, &profile, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let report = crate::evaluate::evaluate(runs, failures, &profile, &source, grace_s);
+    print!("{}", crate::evaluate::report_text(&report));
+    if let Some(out) = out {
+        crate::evaluate::save_json(&report, &out)?;
+        println!("wrote {}", out.display());
     }
     Ok(())
 }
@@ -386,6 +422,7 @@ pub fn main() -> ExitCode {
         Command::Batch { recordings, profile, out, plot, label_depth } => {
             batch(&recordings, &profile, out, plot, label_depth)
         }
+        Command::Evaluate { recordings, profile, out, grace } => evaluate(&recordings, &profile, out, grace),
         Command::Fit {
             nominal,
             degraded,

@@ -32,8 +32,10 @@
 //! - [`report`] prints the summary and writes the per-tick CSV and JSON; [`inspect`] lists a
 //!   recording's topics and what a profile can compute from them.
 //! - [`batch`] scores a whole experiment (one row per recording, Spearman's ρ of health and
-//!   T_comp, a plot); [`fit`] fits a profile to a new robot from its own recordings; [`stats`]
-//!   holds the statistics they share.
+//!   T_comp, a plot); [`evaluate`] tests the health and each vital against the fault windows
+//!   beside the recordings, and ρ and the trend across levels under variants of the profile;
+//!   [`fit`] fits a profile to a new robot from its own recordings; [`stats`] holds the
+//!   statistics they share.
 //! - [`sim`] is a small kinematic simulator that writes real ROS 2 MCAP recordings.
 //! - `testkit` (feature `testkit`, and in this crate's unit tests) writes the small recordings
 //!   the tests and fuzz seeds read: messages in either encoding, MCAP, ROS 1 bags.
@@ -50,6 +52,7 @@ pub mod analysis;
 pub mod app;
 pub mod batch;
 pub mod cli;
+pub mod evaluate;
 pub mod fit;
 pub mod health;
 pub mod inputs;
