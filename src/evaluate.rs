@@ -415,7 +415,7 @@ pub fn report_text(r: &Report) -> String {
     if !r.not_reached.is_empty() {
         let _ = writeln!(
             out,
-            "{} runs did not reach their goal (left out of ρ, kept in detection):",
+            "did not reach their goal (left out of ρ, kept in detection): {}",
             r.not_reached.len()
         );
         for f in &r.not_reached {
@@ -423,11 +423,7 @@ pub fn report_text(r: &Report) -> String {
         }
     }
     if !r.without_faults.is_empty() {
-        let _ = writeln!(
-            out,
-            "{} runs have no fault file (counted for ρ and the trend only):",
-            r.without_faults.len()
-        );
+        let _ = writeln!(out, "no fault file (counted for ρ and the trend only): {}", r.without_faults.len());
         for f in &r.without_faults {
             let _ = writeln!(out, "  {}", f.display());
         }
@@ -445,7 +441,7 @@ pub fn report_text(r: &Report) -> String {
         let _ = writeln!(out, "  {:<26}{}", format!("without {}", v.vital), rho(&v.spearman_without));
     }
     let _ = writeln!(out, "\ncombine × alarm rule:");
-    let _ = writeln!(out, "{:<26}  {:<34}  {DETECTION_HEAD}", "mode, rule", "ρ(health, T_comp)");
+    let _ = writeln!(out, "{:<30}  {:<34}  {DETECTION_HEAD}", "mode, rule", "ρ(health, T_comp)");
     for m in &r.modes {
         let name = match m.alarm_p_above {
             Some(p) => format!("{}, health+suffering>{p}", m.combine.key()),
@@ -453,7 +449,7 @@ pub fn report_text(r: &Report) -> String {
         };
         let _ = writeln!(
             out,
-            "{name:<26}  {:<34}  {}",
+            "{name:<30}  {:<34}  {}",
             rho(&m.figures.spearman),
             detection_cells(&m.figures.detection)
         );

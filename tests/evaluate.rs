@@ -117,9 +117,9 @@ fn evaluate_on_a_simulated_stuck_experiment_prints_the_table_and_writes_the_json
     assert_eq!(code, 0, "{out}\n{err}");
     for needle in [
         "evaluated 9 recordings",
-        "1 runs did not reach their goal",
+        "did not reach their goal (left out of ρ, kept in detection): 1",
         "short/run.mcap",
-        "1 runs have no fault file (counted for ρ and the trend only)",
+        "no fault file (counted for ρ and the trend only): 1",
         "stuck_5s/trial_2.mcap",
         "health (profile)",
         "without velocity",
