@@ -73,12 +73,9 @@ pub enum Command {
     /// Score a whole experiment: one row per recording, Spearman's ρ(average health, T_comp)
     /// over the reached runs, and per label (the folder a recording sits in) the median and IQR.
     Batch {
-        /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
-        #[arg(required = true)]
-        recordings: Vec<PathBuf>,
-        /// A profile file, or a built-in profile: husky, turtlebot.
-        #[arg(long, short, default_value = "husky")]
-        profile: String,
+        /// The recordings and the profile.
+        #[command(flatten)]
+        experiment: Experiment,
         /// Write one row per recording to this CSV file.
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -93,12 +90,9 @@ pub enum Command {
     /// `<recording>.faults.yaml`, false alarms, delay; ρ(average health, T_comp) with each vital
     /// left out and per combine mode × alarm rule; the trend across levels (Jonckheere–Terpstra).
     Evaluate {
-        /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
-        #[arg(required = true)]
-        recordings: Vec<PathBuf>,
-        /// A profile file, or a built-in profile: husky, turtlebot.
-        #[arg(long, short, default_value = "husky")]
-        profile: String,
+        /// The recordings and the profile.
+        #[command(flatten)]
+        experiment: Experiment,
         /// Write the report as JSON to this file.
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -142,6 +136,17 @@ pub enum Command {
         #[arg(long)]
         maximise_rho: bool,
     },
+}
+
+/// What `batch` and `evaluate` both read: many recordings under one profile.
+#[derive(Debug, clap::Args)]
+pub struct Experiment {
+    /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// A profile file, or a built-in profile: husky, turtlebot.
+    #[arg(long, short, default_value = "husky")]
+    pub profile: String,
 }
 
 /// A progress bar on stderr that draws only on a terminal.
@@ -419,10 +424,12 @@ pub fn main() -> ExitCode {
             replay(recording, profile, with_raw, &rerun)
         }
         Command::Simulate(args) => simulate(args),
-        Command::Batch { recordings, profile, out, plot, label_depth } => {
+        Command::Batch { experiment: Experiment { recordings, profile }, out, plot, label_depth } => {
             batch(&recordings, &profile, out, plot, label_depth)
         }
-        Command::Evaluate { recordings, profile, out, grace } => evaluate(&recordings, &profile, out, grace),
+        Command::Evaluate { experiment: Experiment { recordings, profile }, out, grace } => {
+            evaluate(&recordings, &profile, out, grace)
+        }
         Command::Fit {
             nominal,
             degraded,

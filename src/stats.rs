@@ -246,7 +246,7 @@ pub fn jonckheere_decreasing(groups: &[Vec<f64>]) -> Option<Jonckheere> {
         variance += sum(&sizes, &b) * sum(&ties, &b) / (36.0 * b(n));
     }
     variance += sum(&sizes, &c) * sum(&ties, &c) / (8.0 * c(n));
-    if !(variance > 0.0) {
+    if variance.is_nan() || variance <= 0.0 {
         return None;
     }
     let z = (statistic - mean) / variance.sqrt();
@@ -492,7 +492,7 @@ mod tests {
         let falling = vec![vec![9.1, 8.4, 7.7], vec![8.0, 6.2, 5.5], vec![6.0, 4.9, 3.3]];
         let jt = jonckheere_decreasing(&falling).unwrap();
         assert_eq!((jt.statistic, jt.mean, jt.variance), (2.0, 13.5, 20.25));
-        assert!(close(jt.p_value, 0.005_300_921_784_243_295_4, 1e-12));
+        assert!(close(jt.p_value, 0.005_300_921_784_243_295, 1e-12));
         // The groups reversed rise: the one-sided test for a fall finds none (p near 1).
         let rising: Vec<Vec<f64>> = falling.iter().rev().cloned().collect();
         assert!(jonckheere_decreasing(&rising).unwrap().p_value > 0.99);

@@ -68,7 +68,7 @@ fn jonckheere_terpstra_matches_an_exact_enumeration_of_four_levels_with_ties() {
     assert_eq!((j.statistic, j.mean, j.n, j.groups), (1.0, 12.0, 8, 4));
     assert!(close(j.variance, 14.904_761_904_761_905, 1e-12), "{}", j.variance);
     assert!(close(j.z, -2.849_247_420_393_639_5, 1e-12), "{}", j.z);
-    assert!(close(j.p_value, 0.002_191_139_309_355_771_8, 1e-12), "{}", j.p_value);
+    assert!(close(j.p_value, 0.002_191_139_309_355_772, 1e-12), "{}", j.p_value);
 }
 
 /// Runs the binary.
