@@ -73,12 +73,9 @@ pub enum Command {
     /// Score a whole experiment: one row per recording, Spearman's ρ(average health, T_comp)
     /// over the reached runs, and per label (the folder a recording sits in) the median and IQR.
     Batch {
-        /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
-        #[arg(required = true)]
-        recordings: Vec<PathBuf>,
-        /// A profile file, or a built-in profile: husky, turtlebot.
-        #[arg(long, short, default_value = "husky")]
-        profile: String,
+        /// The recordings and the profile.
+        #[command(flatten)]
+        experiment: Experiment,
         /// Write one row per recording to this CSV file.
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -88,6 +85,20 @@ pub enum Command {
         /// How many folders above a recording make its label (0: none).
         #[arg(long, default_value_t = 1)]
         label_depth: usize,
+    },
+    /// Test the health and each vital on ground truth: detection of the fault windows in
+    /// `<recording>.faults.yaml`, false alarms, delay; ρ(average health, T_comp) with each vital
+    /// left out and per combine mode × alarm rule; the trend across levels (Jonckheere–Terpstra).
+    Evaluate {
+        /// The recordings and the profile.
+        #[command(flatten)]
+        experiment: Experiment,
+        /// Write the report as JSON to this file.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// An event that starts this many seconds after a fault window still catches it.
+        #[arg(long, default_value_t = crate::evaluate::DEFAULT_GRACE_S)]
+        grace: f64,
     },
     /// Fit a profile to a new robot from its own recordings: nominal runs set where each vital's
     /// P curve sits; degraded runs (or `<recording>.faults.yaml` windows) sharpen it.
@@ -135,6 +146,17 @@ pub enum Command {
         #[arg(long)]
         maximise_rho: bool,
     },
+}
+
+/// What `batch` and `evaluate` both read: many recordings under one profile.
+#[derive(Debug, clap::Args)]
+pub struct Experiment {
+    /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// A profile file, or a built-in profile: husky, turtlebot.
+    #[arg(long, short, default_value = "husky")]
+    pub profile: String,
 }
 
 /// A progress bar on stderr that draws only on a terminal.
@@ -195,7 +217,10 @@ fn simulate(args: crate::sim::SimulateArgs) -> Result<()> {
         }
         println!("wrote {}", dir.join("experiment.csv").display());
     } else if let Some(out) = &args.out {
-        print!("{}", crate::sim::simulate(&config, out)?);
+        let report = crate::sim::simulate(&config, out)?;
+        print!("{report}");
+        // The ground truth beside the recording, for `evaluate` and `fit`.
+        println!("wrote {}", crate::sim::write_fault_windows(&report)?.display());
     }
     Ok(())
 }
@@ -272,6 +297,22 @@ fn batch(
     }
     if result.rows.is_empty() {
         anyhow::bail!("no recording could be analysed");
+    }
+    Ok(())
+}
+
+fn evaluate(inputs: &[PathBuf], profile: &str, out: Option<PathBuf>, grace_s: f64) -> Result<()> {
+    crate::evaluate::check_grace(grace_s)?;
+    let (profile, source) = load_profile(profile)?;
+    let files = crate::batch::collect_recordings(inputs)?;
+    let bar = count_bar("analysing", files.len());
+    let (runs, failures) = crate::evaluate::load(&files, &profile, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let report = crate::evaluate::evaluate(runs, failures, &profile, &source, grace_s);
+    print!("{}", crate::evaluate::report_text(&report));
+    if let Some(out) = out {
+        crate::evaluate::save_json(&report, &out)?;
+        println!("wrote {}", out.display());
     }
     Ok(())
 }
@@ -375,8 +416,11 @@ pub fn main() -> ExitCode {
             replay(recording, profile, with_raw, &rerun)
         }
         Command::Simulate(args) => simulate(args),
-        Command::Batch { recordings, profile, out, plot, label_depth } => {
+        Command::Batch { experiment: Experiment { recordings, profile }, out, plot, label_depth } => {
             batch(&recordings, &profile, out, plot, label_depth)
+        }
+        Command::Evaluate { experiment: Experiment { recordings, profile }, out, grace } => {
+            evaluate(&recordings, &profile, out, grace)
         }
         Command::Fit {
             nominal,
