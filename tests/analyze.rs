@@ -75,12 +75,11 @@ fn a_nominal_approach_matches_the_formulas_tick_by_tick() {
         let mean = ps.iter().sum::<f64>() / 4.0;
         assert!((a.p_suffering()[k].unwrap() - mean).abs() < 1e-12);
     }
-    // Health: defined once ten ticks have P(suffering), the window sum of P·log10 P.
-    let h = a.health();
-    let first = h.iter().position(Option::is_some).unwrap();
-    let p = a.p_suffering();
-    let expected: f64 = p[first + 1 - 10..=first].iter().map(|p| p.unwrap() * p.unwrap().log10()).sum();
-    assert!((h[first].unwrap() - expected).abs() < 1e-12);
+    // Health: defined only once every observed vital has a P over a whole window of ten ticks
+    // (goal progress has one from tick 12, so from tick 21): this 20-tick approach ends inside
+    // the warm-up, and says so. tests/trust.rs checks the window sum on a longer run.
+    assert!(a.health().iter().all(Option::is_none));
+    assert_eq!(a.summary().warm_up_ticks, a.len());
 }
 
 #[test]
@@ -191,13 +190,15 @@ fn analyze_writes_the_csv_columns_and_the_json_summary() {
         header,
         "time_s,goal_progress.signal,goal_progress.event,goal_progress.p,jerk.signal,jerk.event,jerk.p,\
 localisation.signal,localisation.event,localisation.p,velocity.signal,velocity.event,velocity.p,\
-laser_noise.signal,laser_noise.event,laser_noise.p,p_suffering,health"
+laser_noise.signal,laser_noise.event,laser_noise.p,p_suffering,health,alarm"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 20);
     // First tick: nothing but time and the unobserved-empty cells.
     assert!(rows[0].starts_with("0,,,,"), "{}", rows[0]);
-    assert!(rows[19].ends_with(|c: char| c.is_ascii_digit()));
+    // The last tick has a P(suffering); its health and alarm cells are empty (the warm-up).
+    assert!(rows[19].ends_with(",,"), "{}", rows[19]);
+    assert!(rows[19].trim_end_matches(',').ends_with(|c: char| c.is_ascii_digit()));
     assert!(rows[19].contains(",,,"), "laser noise stays empty: {}", rows[19]);
 
     let json_path = dir.path().join("out.json");

@@ -89,6 +89,19 @@ fn sample(name: &str) -> (Profile, Analysis) {
     (profile, analysis)
 }
 
+/// A simulated patrol: the robot turns round at every goal, so the turn rate has something to
+/// measure.
+fn patrol(dir: &Path) -> Analysis {
+    register();
+    let path = dir.join("patrol.mcap");
+    let mut config = robot_vitals::sim::SimConfig::for_scenario(robot_vitals::sim::Scenario::of(&[
+        robot_vitals::sim::Condition::Patrol,
+    ]));
+    config.duration_s = Some(120.0);
+    robot_vitals::sim::simulate(&config, &path).expect("simulate a patrol");
+    analyse_file(&path, &Profile::built_in("husky").unwrap(), &mut |_| {}).expect("analyse the patrol").1
+}
+
 fn spin_index() -> usize {
     vitals::registry().iter().position(|v| v.id() == "spin").expect("spin is registered")
 }
@@ -114,7 +127,8 @@ fn it_is_registered_after_the_papers_five_and_a_second_install_is_refused() {
 
 #[test]
 fn the_csv_has_its_columns_with_its_signal_and_curve() {
-    let (_, analysis) = sample("nominal.mcap");
+    let dir = tempfile::tempdir().unwrap();
+    let analysis = patrol(dir.path());
     let mut out = Vec::new();
     robot_vitals::report::write_csv(&analysis, &mut out).unwrap();
     let mut reader = csv::Reader::from_reader(out.as_slice());
@@ -138,7 +152,7 @@ fn the_csv_has_its_columns_with_its_signal_and_curve() {
             None => assert_eq!(cell(signal), None, "tick {k}"),
         }
     }
-    assert!(turned > 0, "the nominal run never turns: the test would not test the signal");
+    assert!(turned > 3, "the patrol never turns: the test would not test the signal");
 }
 
 #[test]

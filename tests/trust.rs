@@ -25,7 +25,7 @@ fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("patrol.mcap");
     let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
-    config.duration_s = Some(240.0);
+    config.duration_s = Some(300.0);
     let report = sim::simulate(&config, &path).expect("simulate a patrol");
     let (_, a) = analyse_file(&path, &husky(), &mut |_| {}).unwrap();
     let ticks = a.ticks();
