@@ -10,7 +10,7 @@ topics:
   raw_odometry: /husky_velocity_controller/odom    # wheel odometry of the diff-drive controller
   imu: /imu/data                                   # UM6/UM7 IMU
   scan: /front/scan                                # SICK LMS-111, 541 beams over 270°
-  goal: /move_base_simple/goal                     # goal as RViz / move_base take it
+  goal: [/move_base/current_goal, /move_base_simple/goal]  # tried in order: move_base republishes every goal on current_goal (the authors' nodes read it); RViz's alone come on move_base_simple
 goal: null             # no fixed goal: it comes from the goal topic
 sampling:
   rate_hz: 1.0         # one tick per second (§III)

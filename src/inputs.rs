@@ -55,8 +55,9 @@ impl Input {
 pub enum InputStatus {
     /// Sampled from this topic.
     Topic(String),
-    /// The goal is the profile's fixed `goal`.
-    FixedGoal,
+    /// The goal is the profile's fixed `goal`, and why: no goal topic mapped, none of them in
+    /// the recording, or none with a usable message.
+    FixedGoal(String),
     /// The profile maps no topic to it.
     NotMapped,
     /// The profile's topic is not in the recording.
@@ -82,7 +83,7 @@ pub enum InputStatus {
 impl InputStatus {
     /// Whether the input has values.
     pub fn available(&self) -> bool {
-        matches!(self, Self::Topic(_) | Self::FixedGoal)
+        matches!(self, Self::Topic(_) | Self::FixedGoal(_))
     }
 }
 
@@ -90,7 +91,7 @@ impl fmt::Display for InputStatus {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Topic(t) => write!(f, "from {t}"),
-            Self::FixedGoal => write!(f, "fixed goal from the profile"),
+            Self::FixedGoal(why) => write!(f, "fixed goal from the profile ({why})"),
             Self::NotMapped => write!(f, "no topic mapped in the profile"),
             Self::Missing(t) => write!(f, "no {t} topic in the recording"),
             Self::WrongType { topic, found } => write!(f, "{topic} is a {found}"),

@@ -65,7 +65,7 @@ pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str) -> 
     for (input, status) in sampling::input_statuses(info, profile) {
         let line = match &status {
             InputStatus::Topic(from) => format!("ok     {from}"),
-            InputStatus::FixedGoal => format!("ok     {status}"),
+            InputStatus::FixedGoal(_) => format!("ok     {status}"),
             why => {
                 let hint = suggestions(info, profile, input);
                 if hint.is_empty() {

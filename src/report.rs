@@ -7,6 +7,7 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use crate::analysis::{Analysis, Observability};
+use crate::inputs::{Input, InputStatus};
 use crate::recording::RecordingInfo;
 use crate::vitals::{Stage, registry};
 
@@ -120,6 +121,14 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         None => "— (no goal)".into(),
     };
     let _ = writeln!(out, "T_comp      {t_comp}");
+    let goal = match (ticks.status(Input::Goal), analysis.profile().goal) {
+        (InputStatus::Topic(t), _) => format!("from {t}"),
+        (InputStatus::FixedGoal(why), Some(g)) => {
+            format!("fixed at ({}, {}) m from the profile: {why}", g.x, g.y)
+        }
+        (status, _) => format!("none: {status}"),
+    };
+    let _ = writeln!(out, "goal        {goal}");
     let _ = writeln!(
         out,
         "health      average {}, lowest {}",

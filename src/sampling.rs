@@ -72,30 +72,36 @@ fn resolve(info: &RecordingInfo, profile: &Profile) -> Resolved {
     let mut statuses = Vec::new();
     let mut roles: Vec<(String, Vec<Role>)> = Vec::new();
     for input in Input::ALL {
-        let status = match profile.topic(input) {
-            None if input == Input::Goal && profile.goal.is_some() => InputStatus::FixedGoal,
-            None => InputStatus::NotMapped,
-            Some(name) => match info.topic(name) {
-                None => InputStatus::Missing(name.to_owned()),
-                Some(topic) => match (topic.ros_type(), topic.wire()) {
-                    (Some(ty), Some(encoding)) if input.accepts(ty) => {
-                        let role = Role { input, ty, encoding };
-                        match roles.iter_mut().find(|(name, _)| *name == topic.name) {
-                            Some((_, r)) => r.push(role),
-                            None => roles.push((topic.name.clone(), vec![role])),
-                        }
-                        InputStatus::Topic(topic.name.clone())
+        let candidates = profile.topic_candidates(input);
+        // The profile's fixed goal stands in wherever no goal topic can: none mapped, or none
+        // of the mapped ones in the recording (and, after the read, none with a message).
+        let fixed = input == Input::Goal && profile.goal.is_some();
+        let present = candidates.iter().find_map(|name| info.topic(name));
+        let status = match present {
+            None if candidates.is_empty() && fixed => InputStatus::FixedGoal("no goal topic mapped".into()),
+            None if candidates.is_empty() => InputStatus::NotMapped,
+            None if fixed => {
+                InputStatus::FixedGoal(format!("no {} topic in the recording", candidates.join(" or ")))
+            }
+            None => InputStatus::Missing(candidates.join(" or ")),
+            Some(topic) => match (topic.ros_type(), topic.wire()) {
+                (Some(ty), Some(encoding)) if input.accepts(ty) => {
+                    let role = Role { input, ty, encoding };
+                    match roles.iter_mut().find(|(name, _)| *name == topic.name) {
+                        Some((_, r)) => r.push(role),
+                        None => roles.push((topic.name.clone(), vec![role])),
                     }
-                    (Some(ty), _) if !input.accepts(ty) => {
-                        InputStatus::WrongType { topic: topic.name.clone(), found: topic.type_name.clone() }
-                    }
-                    (None, _) => {
-                        InputStatus::WrongType { topic: topic.name.clone(), found: topic.type_name.clone() }
-                    }
-                    (Some(_), _) => InputStatus::UnknownEncoding {
-                        topic: topic.name.clone(),
-                        encoding: topic.encoding.clone(),
-                    },
+                    InputStatus::Topic(topic.name.clone())
+                }
+                (Some(ty), _) if !input.accepts(ty) => {
+                    InputStatus::WrongType { topic: topic.name.clone(), found: topic.type_name.clone() }
+                }
+                (None, _) => {
+                    InputStatus::WrongType { topic: topic.name.clone(), found: topic.type_name.clone() }
+                }
+                (Some(_), _) => InputStatus::UnknownEncoding {
+                    topic: topic.name.clone(),
+                    encoding: topic.encoding.clone(),
                 },
             },
         };
@@ -311,7 +317,11 @@ impl Sampler<'_> {
             .into_iter()
             .map(|(input, status)| match status {
                 InputStatus::Topic(t) if used.get(&input).copied().unwrap_or(0) == 0 => {
-                    (input, InputStatus::NoMessages(t))
+                    if input == Input::Goal && self.fixed_goal.is_some() {
+                        (input, InputStatus::FixedGoal(format!("no usable message on {t}")))
+                    } else {
+                        (input, InputStatus::NoMessages(t))
+                    }
                 }
                 s => (input, s),
             })
@@ -332,8 +342,11 @@ pub fn sample(
     let info = recording.info().clone();
     let goal_from_topic =
         statuses.iter().any(|(i, s)| *i == Input::Goal && matches!(s, InputStatus::Topic(_)));
-    let goal_has_messages = goal_from_topic
-        && profile.topic(Input::Goal).and_then(|g| info.topic(g)).is_some_and(|t| t.message_count != Some(0));
+    let goal_topic = statuses.iter().find_map(|(i, s)| match s {
+        InputStatus::Topic(t) if *i == Input::Goal => info.topic(t),
+        _ => None,
+    });
+    let goal_has_messages = goal_from_topic && goal_topic.is_some_and(|t| t.message_count != Some(0));
     let run = |recording: &mut dyn Recording, starts_on_goal: bool, progress: &mut dyn FnMut(f64)| {
         let mut sampler = Sampler {
             dt_ns: 1e9 / profile.sampling.rate_hz,

@@ -35,8 +35,33 @@ pub struct Topics {
     pub imu: Option<String>,
     /// 2-D laser (`sensor_msgs/LaserScan`).
     pub scan: Option<String>,
-    /// Goal (`geometry_msgs/PoseStamped` or `PoseWithCovarianceStamped`).
-    pub goal: Option<String>,
+    /// Goal (`geometry_msgs/PoseStamped` or `PoseWithCovarianceStamped`): one topic, or a list
+    /// tried in order (move_base republishes every goal on `/move_base/current_goal`; RViz's
+    /// go here on `/move_base_simple/goal`).
+    pub goal: Option<TopicChoice>,
+}
+
+/// One topic, or several tried in order: the first that the recording has fills the role.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TopicChoice {
+    /// A single topic.
+    One(String),
+    /// Topics in the order they are tried.
+    InOrder(Vec<String>),
+}
+
+impl TopicChoice {
+    /// The topic names, in the order they are tried (empty names left out).
+    pub fn names(&self) -> Vec<&str> {
+        match self {
+            Self::One(t) => vec![t.as_str()],
+            Self::InOrder(ts) => ts.iter().map(String::as_str).collect(),
+        }
+        .into_iter()
+        .filter(|t| !t.is_empty())
+        .collect()
+    }
 }
 
 /// A goal position given in the profile, metres in the odometry frame.

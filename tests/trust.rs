@@ -131,3 +131,50 @@ fn an_alarm_p_above_outside_zero_to_one_is_refused_and_null_turns_it_off() {
             .to_string();
     assert!(err.contains("health.alarm_p_above"), "{err}");
 }
+
+#[test]
+fn the_goal_topics_are_tried_in_order_and_the_summary_says_which() {
+    use robot_vitals::inputs::{Input, InputStatus};
+    use robot_vitals::settings::TopicChoice;
+    // The built-in husky reads move_base's republished goal first, then RViz's.
+    let husky = husky();
+    assert_eq!(husky.topic_candidates(Input::Goal), ["/move_base/current_goal", "/move_base_simple/goal"]);
+    let a = sample("nominal.mcap", &husky);
+    assert_eq!(*a.ticks().status(Input::Goal), InputStatus::Topic("/move_base_simple/goal".into()));
+    let mut listed = husky.clone();
+    listed.topics.goal = Some(TopicChoice::InOrder(vec!["/nope".into(), "/move_base_simple/goal".into()]));
+    let b = sample("nominal.mcap", &listed);
+    assert_eq!(b.summary(), a.summary());
+}
+
+#[test]
+fn a_fixed_goal_stands_in_where_no_goal_topic_is_in_the_recording() {
+    use robot_vitals::inputs::{Input, InputStatus};
+    use robot_vitals::profile::FixedGoal;
+    use robot_vitals::settings::TopicChoice;
+    let from_topic = sample("nominal.mcap", &husky());
+    let [x, y] = from_topic.ticks().goal.iter().flatten().last().copied().expect("a goal");
+    let mut profile = husky();
+    profile.topics.goal = Some(TopicChoice::One("/absent".into()));
+    profile.goal = Some(FixedGoal { x, y });
+    let fixed = sample("nominal.mcap", &profile);
+    let status = fixed.ticks().status(Input::Goal).clone();
+    assert!(matches!(&status, InputStatus::FixedGoal(why) if why.contains("/absent")), "{status:?}");
+    // Goal progress and T_comp read the same goal: every tick holds the fixed one.
+    assert!(fixed.ticks().goal.iter().all(|g| *g == Some([x, y])));
+    assert_eq!(*fixed.observability(GOAL_PROGRESS), robot_vitals::analysis::Observability::Observed);
+    let end = fixed.end();
+    assert!(end.reached);
+    let k = end.ticks - 1;
+    let p = fixed.ticks().ekf[k].unwrap();
+    assert!(p.distance_to(x, y) <= profile.task.goal_tolerance);
+    let info = robot_vitals::recording::open(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/nominal.mcap"),
+    )
+    .unwrap()
+    .info()
+    .clone();
+    let text = robot_vitals::report::summary_text(&fixed, &info, "test");
+    assert!(text.contains("goal        fixed at ("), "{text}");
+    assert!(text.contains("no /absent topic in the recording"), "{text}");
+}

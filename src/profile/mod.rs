@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::health::Combine;
 use crate::inputs::Input;
 pub use crate::settings::{
-    FixedGoal, HealthSettings, ParamValue, RobotSettings, Sampling, Task, Topics, VitalSettings,
+    FixedGoal, HealthSettings, ParamValue, RobotSettings, Sampling, Task, TopicChoice, Topics, VitalSettings,
 };
 use crate::vitals::{self, Context, ParamKind, Vital};
 pub use table::{SETTINGS, SettingSpec, setting};
@@ -248,15 +248,20 @@ impl Profile {
 
     /// The topic mapped to `input`.
     pub fn topic(&self, input: Input) -> Option<&str> {
+        self.topic_candidates(input).first().copied()
+    }
+
+    /// Every topic mapped to `input`, in the order they are tried (several only for the goal).
+    pub fn topic_candidates(&self, input: Input) -> Vec<&str> {
         let t = &self.topics;
-        match input {
-            Input::EkfOdometry => t.ekf_odometry.as_deref(),
-            Input::RawOdometry => t.raw_odometry.as_deref(),
-            Input::Imu => t.imu.as_deref(),
-            Input::Scan => t.scan.as_deref(),
-            Input::Goal => t.goal.as_deref(),
-        }
-        .filter(|s| !s.is_empty())
+        let one = match input {
+            Input::EkfOdometry => &t.ekf_odometry,
+            Input::RawOdometry => &t.raw_odometry,
+            Input::Imu => &t.imu,
+            Input::Scan => &t.scan,
+            Input::Goal => return t.goal.as_ref().map(TopicChoice::names).unwrap_or_default(),
+        };
+        one.as_deref().filter(|s| !s.is_empty()).into_iter().collect()
     }
 
     /// Whether vital `id` takes part.
@@ -313,10 +318,20 @@ impl Profile {
             ("raw_odometry", &t.raw_odometry),
             ("imu", &t.imu),
             ("scan", &t.scan),
-            ("goal", &t.goal),
         ] {
             let _ = writeln!(out, "  {k}: {}", q(v));
         }
+        let goal = match &t.goal {
+            None => "null".to_owned(),
+            Some(TopicChoice::One(name)) => format!("{name:?}"),
+            Some(TopicChoice::InOrder(names)) => {
+                format!(
+                    "[{}]  # tried in order",
+                    names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ")
+                )
+            }
+        };
+        let _ = writeln!(out, "  goal: {goal}");
         match full.goal {
             Some(g) => {
                 let _ = writeln!(out, "goal: {{x: {}, y: {}}}  # m, fixed goal", g.x, g.y);

@@ -140,7 +140,8 @@ mod tests {
             (Input::Imu, Topic::Imu),
             (Input::Scan, Topic::Scan),
         ] {
-            assert_eq!(husky.topic(input), Some(topic.name()), "{input:?}");
+            // The goal is a list tried in order; the simulator writes RViz's topic, the second.
+            assert!(husky.topic_candidates(input).contains(&topic.name()), "{input:?}");
         }
     }
 }
