@@ -207,7 +207,10 @@ fn degraded_windows_keep_or_sharpen_the_separation_and_the_faults_stay_caught() 
     let refs: Vec<&Analysis> = nominal.iter().collect();
     let degraded: Vec<Degraded<'_>> =
         faulted.iter().map(|(a, w)| Degraded { analysis: a, windows: Some(w.as_slice()) }).collect();
-    let options = FitOptions::default();
+    // The P curves alone: the separation step is what this test is about, and fitted thresholds
+    // (robot.nominal_speed from this robot's own approach) already let the nominal rule separate
+    // these faults as well as a search can.
+    let options = FitOptions { thresholds: false, ..FitOptions::default() };
     let with_faults = fit::fit(&refs, &degraded, &base, &options);
     print_fit(&with_faults);
     // The nominal rule alone, scored on the same degraded ticks: a gain in balanced accuracy of

@@ -35,7 +35,7 @@ pub fn default_blueprint() -> Blueprint {
         rows.push(Horizontal::new(views).with_name(vital.name()).into());
     }
     // The health gets a little more height than each vital's row.
-    let shares = std::iter::once(1.6).chain(std::iter::repeat_n(1.0, registry().len()));
+    let shares: Vec<f32> = std::iter::once(1.6).chain(std::iter::repeat_n(1.0, registry().len())).collect();
     let plots = Vertical::new(rows).with_row_shares(shares);
     let world = Spatial2DView::new("world").with_origin("/world");
     let side = Tabs::new([
