@@ -109,6 +109,14 @@
 //!   the held-out runs' average health taken under its result; one Spearman ρ over all runs
 //!   pooled. Where that held-out ρ is not below the starting profile's ρ, the search is not
 //!   trusted: the starting constants are written, and the header and report say so.
+//!
+//! ## The files
+//!
+//! This file is longer than the others because the rules above are stated here, once, beside
+//! the types they produce; the work is split by job: `thresholds` (the event-stage
+//! thresholds), `curve` (the algebra of each P curve), `events` (the nominal and separation
+//! fits of one vital), `rho` (the ρ search and its cross-validation), `report` (the header and
+//! `--report`), `faults` (the fault-window file).
 
 mod curve;
 mod events;

@@ -9,6 +9,8 @@
 //! length cannot be right.
 //!
 //! A serializer for the same format is here too, for the tests and for writing test recordings.
+//!
+//! A little over 600 lines: its tests stay in this file because they use its private reader.
 
 use std::fmt;
 
