@@ -9,22 +9,13 @@
 use std::io::Write as _;
 
 use super::{Message, Schema};
+use crate::recording::bag::op;
 
 /// The first bytes of every bag.
 pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 
 /// The MD5 sum a connection carries when the test does not care for it (the reader checks none).
 pub const PLACEHOLDER_MD5: &str = "0123456789abcdef0123456789abcdef";
-
-/// The record opcodes (`op` header field).
-mod op {
-    pub const MESSAGE_DATA: u8 = 0x02;
-    pub const BAG_HEADER: u8 = 0x03;
-    pub const INDEX_DATA: u8 = 0x04;
-    pub const CHUNK: u8 = 0x05;
-    pub const CHUNK_INFO: u8 = 0x06;
-    pub const CONNECTION: u8 = 0x07;
-}
 
 /// A connection: what its connection record says of one topic.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -26,6 +26,8 @@
 mod chunks;
 mod index;
 mod records;
+
+pub(crate) use records::op;
 #[cfg(test)]
 mod tests;
 
@@ -35,7 +37,7 @@ use std::path::{Path, PathBuf};
 
 use self::chunks::{Entry, chunk_records, load_chunk};
 use self::index::{ChunkEntry, Contents, read_index, walk};
-use self::records::{BagError, Header, Source, op};
+use self::records::{BagError, Header, Source};
 use super::{
     Format, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic, Warning, same_topic,
 };

@@ -16,8 +16,8 @@ use super::super::{MAX_RECORD_BYTES, RecordingError};
 /// message definition is in its data, not its header); more is a corrupt length.
 const MAX_HEADER_BYTES: usize = 1 << 20;
 
-/// Record opcodes (the `op` header field).
-pub(super) mod op {
+/// Record opcodes (the `op` header field); the test kit's writer uses them too.
+pub(crate) mod op {
     pub const MESSAGE_DATA: u8 = 0x02;
     pub const BAG_HEADER: u8 = 0x03;
     pub const INDEX_DATA: u8 = 0x04;
