@@ -158,6 +158,42 @@ fn evaluate_on_a_simulated_stuck_experiment_prints_the_table_and_writes_the_json
     assert_eq!(modes.len(), 6);
     assert!(modes.iter().all(|m| m["figures"]["detection"]["windows"] == 6));
     assert!(report["health"]["spearman"]["rho"].is_number(), "{}", report["health"]);
+    // ρ with velocity left out, recomputed here from the runs with velocity disabled: average
+    // ranks for ties, Pearson's r on the ranks.
+    let mut husky = robot_vitals::profile::Profile::built_in("husky").expect("husky");
+    husky.vitals.entry("velocity".into()).or_default().enabled = false;
+    let mut points = Vec::new();
+    for level in std::fs::read_dir(&exp).expect("levels") {
+        let level = level.expect("entry").path();
+        for f in std::fs::read_dir(&level).into_iter().flatten().flatten() {
+            if f.path().extension().is_some_and(|e| e == "mcap") {
+                let (_, a) =
+                    robot_vitals::analysis::analyse_file(&f.path(), &husky, &mut |_| {}).expect("analyse");
+                let s = a.summary();
+                if let (Some(t), Some(h)) = (s.t_comp_s, s.average_health) {
+                    points.push((h, t));
+                }
+            }
+        }
+    }
+    assert_eq!(points.len(), 8);
+    let ranks = |v: Vec<f64>| -> Vec<f64> {
+        v.iter()
+            .map(|x| {
+                let below = v.iter().filter(|y| *y < x).count() as f64;
+                let equal = v.iter().filter(|y| *y == x).count() as f64;
+                below + (equal + 1.0) / 2.0
+            })
+            .collect()
+    };
+    let (rx, ry) = (ranks(points.iter().map(|p| p.0).collect()), ranks(points.iter().map(|p| p.1).collect()));
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (mx, my) = (mean(&rx), mean(&ry));
+    let cov: f64 = rx.iter().zip(&ry).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let var = |v: &[f64], m: f64| v.iter().map(|a| (a - m) * (a - m)).sum::<f64>();
+    let rho = cov / (var(&rx, mx) * var(&ry, my)).sqrt();
+    let reported = velocity["spearman_without"]["rho"].as_f64().expect("rho without velocity");
+    assert!(close(reported, rho, 1e-12), "reported {reported}, recomputed {rho}");
     let trend = &report["trend"];
     assert_eq!(trend["levels"].as_array().expect("levels").len(), 4, "{trend}");
     assert_eq!(trend["runs"], 8);
