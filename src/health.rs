@@ -65,19 +65,24 @@ pub fn entropy_term(p: f64, log_base: f64) -> f64 {
 
 /// H(k) over the last `window` ticks, defined once each of them has a P(suffering).
 pub fn health(p_suffering: &[Option<f64>], window: usize, log_base: f64) -> Vec<Option<f64>> {
+    window_sums(p_suffering, window, |p| entropy_term(p, log_base))
+}
+
+/// Σ term(p) over the last `window` ticks, defined once each of them has a value: the health's
+/// sum and the window mean's. A running sum, re-derived from its terms once every `window`
+/// ticks so that rounding cannot accumulate over a long recording (O(n) in all).
+fn window_sums(values: &[Option<f64>], window: usize, term: impl Fn(f64) -> f64) -> Vec<Option<f64>> {
     let window = window.max(1);
-    let mut out = Vec::with_capacity(p_suffering.len());
+    let mut out = Vec::with_capacity(values.len());
     let (mut sum, mut missing) = (0.0, 0usize);
-    // A running sum, re-derived from its terms once every `window` ticks so that rounding
-    // cannot accumulate over a long recording (O(n) in all).
-    for k in 0..p_suffering.len() {
-        match p_suffering[k] {
-            Some(p) => sum += entropy_term(p, log_base),
+    for k in 0..values.len() {
+        match values[k] {
+            Some(p) => sum += term(p),
             None => missing += 1,
         }
         if k >= window {
-            match p_suffering[k - window] {
-                Some(p) => sum -= entropy_term(p, log_base),
+            match values[k - window] {
+                Some(p) => sum -= term(p),
                 None => missing -= 1,
             }
         }
@@ -86,7 +91,7 @@ pub fn health(p_suffering: &[Option<f64>], window: usize, log_base: f64) -> Vec<
             continue;
         }
         if k % window == 0 {
-            sum = p_suffering[k + 1 - window..=k].iter().flatten().map(|p| entropy_term(*p, log_base)).sum();
+            sum = values[k + 1 - window..=k].iter().flatten().map(|p| term(*p)).sum();
         }
         out.push(Some(sum));
     }
@@ -108,31 +113,8 @@ pub fn complete_p(p_suffering: &[Option<f64>], members: &[&[Option<f64>]]) -> Ve
 
 /// The mean of `p` over the `window` ticks ending at each tick, defined where all of them are.
 pub fn window_mean(p: &[Option<f64>], window: usize) -> Vec<Option<f64>> {
-    let window = window.max(1);
-    let mut out = Vec::with_capacity(p.len());
-    let (mut sum, mut missing) = (0.0, 0usize);
-    // A running sum as in `health`, re-derived once a window so that rounding cannot build up.
-    for k in 0..p.len() {
-        match p[k] {
-            Some(v) => sum += v,
-            None => missing += 1,
-        }
-        if k >= window {
-            match p[k - window] {
-                Some(v) => sum -= v,
-                None => missing -= 1,
-            }
-        }
-        if k + 1 < window || missing > 0 {
-            out.push(None);
-            continue;
-        }
-        if k % window == 0 {
-            sum = p[k + 1 - window..=k].iter().flatten().sum();
-        }
-        out.push(Some(sum / window as f64));
-    }
-    out
+    let n = window.max(1) as f64;
+    window_sums(p, window, |v| v).into_iter().map(|s| s.map(|s| s / n)).collect()
 }
 
 /// Which alarm rule holds at a tick.

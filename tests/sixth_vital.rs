@@ -11,6 +11,7 @@ use std::sync::Once;
 use robot_vitals::analysis::{Analysis, analyse_file};
 use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
+use robot_vitals::recording::RecordingInfo;
 use robot_vitals::vitals::{self, Context, Curve, ParamKind, ParamSpec, Stage, Vital};
 
 // --- the vital: what docs/vitals.md shows, verbatim ---
@@ -81,12 +82,13 @@ fn register() {
     });
 }
 
-fn sample(name: &str) -> (Profile, Analysis) {
+/// The husky profile, and a sample recording's info and analysis under it.
+fn sample(name: &str) -> (Profile, RecordingInfo, Analysis) {
     register();
     let profile = Profile::built_in("husky").unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name);
-    let (_, analysis) = analyse_file(&path, &profile, &mut |_| {}).expect("analyse the sample");
-    (profile, analysis)
+    let (info, analysis) = analyse_file(&path, &profile, &mut |_| {}).expect("analyse the sample");
+    (profile, info, analysis)
 }
 
 /// A simulated patrol: the robot turns round at every goal, so the turn rate has something to
@@ -157,7 +159,7 @@ fn the_csv_has_its_columns_with_its_signal_and_curve() {
 
 #[test]
 fn the_health_combines_it_with_the_others() {
-    let (profile, with) = sample("nominal.mcap");
+    let (profile, _, with) = sample("nominal.mcap");
     let mut without_profile = profile.clone();
     without_profile.vitals.entry("spin".into()).or_default().enabled = false;
     let mut without = with.clone();
@@ -203,7 +205,7 @@ fn the_profile_writes_and_reads_its_constants() {
 
 #[test]
 fn fit_moves_its_curve_like_any_other() {
-    let (profile, nominal) = sample("nominal.mcap");
+    let (profile, _, nominal) = sample("nominal.mcap");
     let options = robot_vitals::fit::FitOptions { min_events: 5, ..Default::default() };
     let fitted = robot_vitals::fit::fit_nominal(&[&nominal], &profile, &options);
     let spin = fitted.vitals.iter().find(|v| v.id == "spin").expect("spin is fitted");
@@ -225,18 +227,12 @@ fn fit_moves_its_curve_like_any_other() {
 #[cfg(feature = "viz")]
 #[test]
 fn the_viewer_gets_its_three_series_and_their_styles() {
-    let (_, analysis) = sample("nominal.mcap");
+    let (_, info, analysis) = sample("nominal.mcap");
     let paths: Vec<String> =
         robot_vitals::viz::series(&analysis, None).unwrap().into_iter().map(|s| s.path).collect();
     for stage in ["signal", "event", "p_suffering"] {
         assert!(paths.contains(&format!("vitals/spin/{stage}")), "{paths:?}");
     }
-    let info = robot_vitals::recording::open(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/nominal.mcap"),
-    )
-    .unwrap()
-    .info()
-    .clone();
     let styled: Vec<String> = robot_vitals::viz::static_chunks(&analysis, &info)
         .unwrap()
         .iter()
@@ -266,9 +262,8 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
         }
         fn seek(&mut self, _: u64) {}
     }
-    let (profile, analysis) = sample("nominal.mcap");
+    let (profile, info, analysis) = sample("nominal.mcap");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/nominal.mcap");
-    let info = robot_vitals::recording::open(&path).unwrap().info().clone();
     let tuner = Tuner::new(path, info, analysis, profile, None, "husky".into());
     let state = (tuner, PanelState::default(), Sent::default());
     let mut harness = Harness::builder().with_size(egui::vec2(420.0, 3000.0)).build_ui_state(

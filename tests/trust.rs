@@ -13,9 +13,14 @@ fn husky() -> Profile {
     Profile::built_in("husky").unwrap()
 }
 
-fn sample(name: &str, profile: &Profile) -> Analysis {
+/// A sample recording's info and its analysis under `profile`.
+fn read_sample(name: &str, profile: &Profile) -> (robot_vitals::recording::RecordingInfo, Analysis) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name);
-    analyse_file(&path, profile, &mut |_| {}).expect("analyse the sample").1
+    analyse_file(&path, profile, &mut |_| {}).expect("analyse the sample")
+}
+
+fn sample(name: &str, profile: &Profile) -> Analysis {
+    read_sample(name, profile).1
 }
 
 const GOAL_PROGRESS: usize = 0;
@@ -98,7 +103,7 @@ fn saturated_suffering_under_max_is_caught_by_the_second_rule() {
     assert!(health_during.iter().all(|h| *h > -1.4), "{health_during:?}");
 
     profile.health.alarm_p_above = Some(0.5);
-    let both = sample("stuck.mcap", &profile);
+    let (info, both) = read_sample("stuck.mcap", &profile);
     let suffering: Vec<_> =
         both.adverse_events().iter().filter(|e| e.rules.contains(&AlarmRule::Suffering)).collect();
     assert!(!suffering.is_empty(), "{:?}", both.adverse_events());
@@ -108,11 +113,6 @@ fn saturated_suffering_under_max_is_caught_by_the_second_rule() {
         assert!(both.alarms()[e.start_tick..=e.end_tick].iter().all(Option::is_some));
     }
     // The summary says which rule fired.
-    let info =
-        robot_vitals::recording::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/stuck.mcap"))
-            .unwrap()
-            .info()
-            .clone();
     let text = robot_vitals::report::summary_text(&both, &info, "built-in husky");
     assert!(text.contains("alarm suffering"), "{text}");
 }
@@ -157,7 +157,7 @@ fn a_fixed_goal_stands_in_where_no_goal_topic_is_in_the_recording() {
     let mut profile = husky();
     profile.topics.goal = Some(TopicChoice::One("/absent".into()));
     profile.goal = Some(FixedGoal { x, y });
-    let fixed = sample("nominal.mcap", &profile);
+    let (info, fixed) = read_sample("nominal.mcap", &profile);
     let status = fixed.ticks().status(Input::Goal).clone();
     assert!(matches!(&status, InputStatus::FixedGoal(why) if why.contains("/absent")), "{status:?}");
     // Goal progress and T_comp read the same goal: every tick holds the fixed one.
@@ -168,12 +168,6 @@ fn a_fixed_goal_stands_in_where_no_goal_topic_is_in_the_recording() {
     let k = end.ticks - 1;
     let p = fixed.ticks().ekf[k].unwrap();
     assert!(p.distance_to(x, y) <= profile.task.goal_tolerance);
-    let info = robot_vitals::recording::open(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data/nominal.mcap"),
-    )
-    .unwrap()
-    .info()
-    .clone();
     let text = robot_vitals::report::summary_text(&fixed, &info, "test");
     assert!(text.contains("goal        fixed at ("), "{text}");
     assert!(text.contains("no /absent topic in the recording"), "{text}");

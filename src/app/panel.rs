@@ -11,7 +11,7 @@ use rerun::external::egui;
 
 use super::tuner::Tuner;
 use crate::analysis::Observability;
-use crate::profile::{Combine, ParamValue, Profile};
+use crate::profile::{Combine, ParamValue, Profile, SETTINGS, SettingSpec};
 use crate::vitals::{ParamKind, Vital, registry};
 
 /// What the user asked for in one frame.
@@ -49,10 +49,10 @@ fn delta(now: Option<f64>, then: Option<f64>) -> String {
     }
 }
 
-/// One numeric setting of [`crate::profile::SETTINGS`] as a labelled drag value, within the
-/// limits validation enforces; a change pushes [`Action::Changed`].
-fn setting_widget(ui: &mut egui::Ui, profile: &mut Profile, key: &str, actions: &mut Vec<Action>) {
-    let Some(spec) = crate::profile::setting(key) else { return };
+/// One numeric setting of [`SETTINGS`] as a labelled drag value, within the limits validation
+/// enforces; whether it changed.
+fn setting_widget(ui: &mut egui::Ui, profile: &mut Profile, spec: &SettingSpec) -> bool {
+    let key = spec.key;
     let name = key.rsplit('.').next().unwrap_or(key);
     let section = key.split('.').next().unwrap_or(key);
     let mut value = (spec.get)(profile);
@@ -70,10 +70,11 @@ fn setting_widget(ui: &mut egui::Ui, profile: &mut Profile, key: &str, actions: 
             r.on_hover_text(format!("paper: {paper}"));
         }
     });
-    if value != (spec.get)(profile) {
+    let changed = value != (spec.get)(profile);
+    if changed {
         (spec.set)(profile, value);
-        actions.push(Action::Changed);
     }
+    changed
 }
 
 /// Draws the panel and returns the actions of this frame.
@@ -156,8 +157,11 @@ fn profile_section(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState,
     if ui.checkbox(&mut tuner.keep_previous, "keep the previous run as faint reference").changed() {
         // Nothing to recompute; it applies from the next change.
     }
-    for key in ["sampling.rate_hz", "task.goal_tolerance", "robot.nominal_speed", "robot.max_speed"] {
-        setting_widget(ui, &mut tuner.profile, key, actions);
+    // Every setting of the table outside the health, which has a section of its own.
+    for spec in SETTINGS.iter().filter(|s| !s.key.starts_with("health.")) {
+        if setting_widget(ui, &mut tuner.profile, spec) {
+            actions.push(Action::Changed);
+        }
     }
     if !tuner.status.is_empty() {
         ui.label(&tuner.status);
@@ -174,8 +178,9 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
             ui.selectable_value(&mut h.combine, mode, format!("{mode:?}{paper}"));
         }
     });
-    for key in ["health.window", "health.log_base", "health.alarm_below"] {
-        setting_widget(ui, &mut tuner.profile, key, &mut Vec::new());
+    // A change here is seen below, with the rest of the section, by comparing the settings.
+    for spec in SETTINGS.iter().filter(|s| s.key.starts_with("health.")) {
+        setting_widget(ui, &mut tuner.profile, spec);
     }
     let h = &mut tuner.profile.health;
     ui.horizontal(|ui| {
