@@ -50,12 +50,11 @@ pub enum Command {
     },
     /// Open the tuning window: the Rerun viewer with a side panel that retunes the profile live.
     /// With several recordings (or directories), the whole experiment: every run re-analysed on
-    /// each change, ρ, per-label figures and detection in the panel.
+    /// each change, ρ, per-label figures and detection in the panel. With `--live`, a running
+    /// robot over Zenoh (the connection flags of `monitor`): the history so far re-analysed on
+    /// each change.
     #[cfg(feature = "gui")]
-    Tune {
-        #[command(flatten)]
-        experiment: Experiment,
-    },
+    Tune(TuneArgs),
     /// Replay a recording's analysis to Rerun: every signal, event, P(suffering) and the health.
     #[cfg(feature = "viz")]
     Replay {
@@ -233,6 +232,28 @@ pub struct Experiment {
     pub profile: String,
 }
 
+/// `tune`'s arguments.
+#[cfg(feature = "gui")]
+#[derive(Debug, clap::Args)]
+pub struct TuneArgs {
+    /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
+    #[cfg_attr(feature = "live", arg(required_unless_present = "live"))]
+    #[cfg_attr(not(feature = "live"), arg(required = true))]
+    pub recordings: Vec<PathBuf>,
+    /// A profile file, or a built-in profile: husky, turtlebot.
+    #[arg(long, short, default_value = "husky")]
+    pub profile: String,
+    /// Tune on a running robot over Zenoh instead of recordings (the monitor runs meanwhile,
+    /// publishing the health under the profile as loaded).
+    #[cfg(feature = "live")]
+    #[arg(long, conflicts_with = "recordings")]
+    pub live: bool,
+    /// With --live: where the robot is, and what to record.
+    #[cfg(feature = "live")]
+    #[command(flatten)]
+    pub link: LiveArgs,
+}
+
 /// A progress bar on stderr that draws only on a terminal.
 pub fn progress_bar(label: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::stderr());
@@ -277,11 +298,106 @@ fn apply_topics(profile: &mut Profile, topics: &[TopicOverride], files: &[PathBu
     Ok(format!(" with --topic {}", list.join(" ")))
 }
 
+/// A flag that only goes with another (`tune --record` without `--live`): a usage error (exit
+/// code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct LiveUsage(String);
+
 /// A `--topic` that names a topic no recording has, or maps one to both odometry roles: a usage
 /// error (exit code 2).
 #[derive(Debug, thiserror::Error)]
 #[error(transparent)]
 pub struct TopicUsage(crate::mapping::MappingError);
+/// How to reach the robot over Zenoh, for `monitor` and `tune --live`.
+#[cfg(feature = "live")]
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct LiveArgs {
+    /// The robot's Zenoh router (or bridge) to connect to; repeat for several
+    /// [default: tcp/localhost:7447].
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A Zenoh configuration file (JSON5) instead of a peer that connects to --connect.
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+    pub zenoh_config: Option<PathBuf>,
+    /// How topics are named on Zenoh: `rmw_zenoh` (<domain>/<topic>/<type>/<hash>) or
+    /// `ros2dds` (zenoh-bridge-ros2dds: the topic name alone) [default: rmw_zenoh].
+    #[arg(long, value_enum)]
+    pub key_format: Option<crate::live::KeyFormat>,
+    /// The ROS domain id (`rmw_zenoh` keys start with it) [default: $ROS_DOMAIN_ID, else 0].
+    #[arg(long)]
+    pub domain: Option<u32>,
+    /// Sample messages at their receive time, or at their header stamp (the robot's clock:
+    /// reproducible, and what `analyze` of a recording made with `--record` sees too)
+    /// [default: receive].
+    #[arg(long, value_enum)]
+    pub stamps: Option<crate::live::Stamps>,
+    /// Record the messages received to this ROS 2 MCAP file, for `analyze`, `replay`, `tune`.
+    #[arg(long, value_name = "OUT.mcap")]
+    pub record: Option<PathBuf>,
+}
+
+/// The Zenoh endpoint when none is given: a router (or bridge) on this machine.
+#[cfg(feature = "live")]
+pub const DEFAULT_CONNECT: &str = "tcp/localhost:7447";
+
+#[cfg(feature = "live")]
+impl LiveArgs {
+    /// Whether any of these flags was given (`tune` takes them only with `--live`).
+    pub fn any(&self) -> bool {
+        !self.connect.is_empty()
+            || self.zenoh_config.is_some()
+            || self.key_format.is_some()
+            || self.domain.is_some()
+            || self.stamps.is_some()
+            || self.record.is_some()
+    }
+
+    /// The endpoints to connect to: those given, else [`DEFAULT_CONNECT`]; none with a
+    /// configuration file, which says its own.
+    pub fn endpoints(&self) -> Vec<String> {
+        match (&self.zenoh_config, self.connect.is_empty()) {
+            (Some(_), _) => Vec::new(),
+            (None, true) => vec![DEFAULT_CONNECT.to_owned()],
+            (None, false) => self.connect.clone(),
+        }
+    }
+
+    /// Where it connects, in words.
+    pub fn describe(&self) -> String {
+        match &self.zenoh_config {
+            Some(path) => format!("Zenoh configuration {}", path.display()),
+            None => format!("Zenoh {}", self.endpoints().join(", ")),
+        }
+    }
+
+    /// The monitor's options for `profile`, running until stopped unless `duration` is given.
+    pub fn options(
+        &self,
+        profile: Profile,
+        csv: Option<PathBuf>,
+        duration: Option<std::time::Duration>,
+    ) -> crate::live::MonitorOptions {
+        crate::live::MonitorOptions {
+            profile,
+            connection: crate::live::Connection {
+                connect: self.endpoints(),
+                listen: Vec::new(),
+                config: self.zenoh_config.clone(),
+            },
+            key_format: self.key_format.unwrap_or_default(),
+            domain: self
+                .domain
+                .or_else(|| std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.trim().parse().ok()))
+                .unwrap_or(0),
+            stamps: self.stamps.unwrap_or_default(),
+            record: self.record.clone(),
+            csv,
+            duration,
+        }
+    }
+}
+
 /// `monitor`'s arguments.
 #[cfg(feature = "live")]
 #[derive(Debug, clap::Args)]
@@ -289,26 +405,9 @@ pub struct MonitorArgs {
     /// A profile file, or a built-in profile: husky, turtlebot.
     #[arg(long, short, default_value = "husky")]
     pub profile: String,
-    /// The robot's Zenoh router (or bridge) to connect to; repeat for several.
-    #[arg(long, value_name = "ENDPOINT", default_value = "tcp/localhost:7447")]
-    pub connect: Vec<String>,
-    /// A Zenoh configuration file (JSON5) instead of a peer that connects to --connect.
-    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
-    pub zenoh_config: Option<PathBuf>,
-    /// How topics are named on Zenoh: `rmw_zenoh` (<domain>/<topic>/<type>/<hash>) or
-    /// `ros2dds` (zenoh-bridge-ros2dds: the topic name alone).
-    #[arg(long, value_enum, default_value_t = crate::live::KeyFormat::RmwZenoh)]
-    pub key_format: crate::live::KeyFormat,
-    /// The ROS domain id (`rmw_zenoh` keys start with it) [default: $ROS_DOMAIN_ID, else 0].
-    #[arg(long)]
-    pub domain: Option<u32>,
-    /// Sample messages at their receive time, or at their header stamp (the robot's clock:
-    /// reproducible, and what `analyze` of a recording made with `--record` sees too).
-    #[arg(long, value_enum, default_value_t = crate::live::Stamps::Receive)]
-    pub stamps: crate::live::Stamps,
-    /// Record the messages received to this ROS 2 MCAP file, for `analyze`, `replay`, `tune`.
-    #[arg(long, value_name = "OUT.mcap")]
-    pub record: Option<PathBuf>,
+    /// Where the robot is, and what to record.
+    #[command(flatten)]
+    pub link: LiveArgs,
     /// At the end, write every tick to this CSV file, as `analyze --out x.csv` does.
     #[arg(long, short, value_name = "OUT.csv")]
     pub out: Option<PathBuf>,
@@ -347,30 +446,13 @@ fn monitor(args: MonitorArgs, topics: &[TopicOverride]) -> Result<()> {
         // A second handler (a program that set one) is not an error worth stopping for.
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    let options = crate::live::MonitorOptions {
-        profile,
-        connection: crate::live::Connection {
-            connect: if args.zenoh_config.is_some() { Vec::new() } else { args.connect.clone() },
-            listen: Vec::new(),
-            config: args.zenoh_config.clone(),
-        },
-        key_format: args.key_format,
-        domain: args
-            .domain
-            .or_else(|| std::env::var("ROS_DOMAIN_ID").ok().and_then(|d| d.trim().parse().ok()))
-            .unwrap_or(0),
-        stamps: args.stamps,
-        record: args.record.clone(),
-        csv: args.out.clone(),
-        duration: args
-            .duration
-            .filter(|d| d.is_finite() && *d >= 0.0)
-            .map(std::time::Duration::from_secs_f64),
-    };
+    let duration =
+        args.duration.filter(|d| d.is_finite() && *d >= 0.0).map(std::time::Duration::from_secs_f64);
+    let options = args.link.options(profile, args.out.clone(), duration);
     eprintln!(
-        "monitoring {} topic(s) of profile {source} over Zenoh ({}); Ctrl-C stops",
+        "monitoring {} topic(s) of profile {source} over {}; Ctrl-C stops",
         crate::sampling::LiveSampler::new(&options.profile).topics().count(),
-        if args.zenoh_config.is_some() { "configuration file".to_owned() } else { args.connect.join(", ") },
+        args.link.describe(),
     );
     #[cfg(feature = "viz")]
     let mut rerun_sink =
@@ -396,14 +478,22 @@ fn monitor(args: MonitorArgs, topics: &[TopicOverride]) -> Result<()> {
     Ok(())
 }
 
-/// Reads the recording (with a progress bar) and opens the tuning window on it.
+/// Reads the recordings (with a progress bar), or starts the monitor with `--live`, and opens
+/// the tuning window.
 #[cfg(feature = "gui")]
-fn tune(inputs: &[PathBuf], spec: &str, topics: &[TopicOverride]) -> Result<()> {
+fn tune(args: TuneArgs, topics: &[TopicOverride]) -> Result<()> {
+    #[cfg(feature = "live")]
+    if args.live {
+        return tune_live(&args, topics);
+    } else if args.link.any() {
+        return Err(LiveUsage("the connection flags (--connect, --record, ...) need --live".into()).into());
+    }
+    let (inputs, spec) = (&args.recordings, args.profile.as_str());
     let files = crate::batch::collect_recordings(inputs)?;
     let (file_profile, path) = Profile::load(spec)?;
     let mut profile = file_profile.clone();
     apply_topics(&mut profile, topics, &files)?;
-    let mut tuner = if let ([input], [one]) = (inputs, files.as_slice())
+    let mut tuner = if let ([input], [one]) = (inputs.as_slice(), files.as_slice())
         && input == one
     {
         let bar = progress_bar("reading");
@@ -422,6 +512,36 @@ fn tune(inputs: &[PathBuf], spec: &str, topics: &[TopicOverride]) -> Result<()> 
     // The overrides are an edit of the profile: marked dirty, and saved with it.
     tuner.file_profile = file_profile;
     crate::app::run(tuner)
+}
+
+/// `tune --live`: the monitor on a thread, the window on its snapshots; Ctrl-C or closing the
+/// window stops the monitor, and the recording is complete before this returns.
+#[cfg(all(feature = "gui", feature = "live"))]
+fn tune_live(args: &TuneArgs, topics: &[TopicOverride]) -> Result<()> {
+    let (file_profile, path) = Profile::load(&args.profile)?;
+    let mut profile = file_profile.clone();
+    apply_topics(&mut profile, topics, &[])?;
+    let options = args.link.options(profile, None, None);
+    let description = args.link.describe();
+    eprintln!(
+        "tuning on {} topic(s) over {description}; Ctrl-C or closing the window stops",
+        crate::sampling::LiveSampler::new(&options.profile).topics().count()
+    );
+    let mut tuner = crate::app::tuner::Tuner::live(options, description, path, args.profile.clone());
+    tuner.file_profile = file_profile;
+    let stopper = tuner.live_feed().map(|f| f.stopper());
+    if let Some(stop) = &stopper {
+        let flag = stop.flag();
+        // A second handler (a program that set one) is not an error worth stopping for.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    }
+    let shown = crate::app::run(tuner);
+    // The window may not drop the tuner (and with it the feed) before the process ends.
+    if let Some(end) = stopper.and_then(|s| s.stop()) {
+        eprintln!("{}", crate::app::live::describe(&end));
+        end?;
+    }
+    shown
 }
 
 fn analyze(
@@ -812,9 +932,7 @@ pub fn main() -> ExitCode {
         #[cfg(feature = "live")]
         Command::Monitor(args) => monitor(args, &topics),
         #[cfg(feature = "gui")]
-        Command::Tune { experiment: Experiment { recordings, profile } } => {
-            tune(&recordings, &profile, &topics)
-        }
+        Command::Tune(args) => tune(args, &topics),
         #[cfg(feature = "viz")]
         Command::Replay { recording, profile, with_raw, rerun } => {
             replay(recording, profile, with_raw, &rerun, &topics)
@@ -866,7 +984,9 @@ pub fn main() -> ExitCode {
 /// 2 for a usage error the parser could not catch (an `--out` the tool does not write), 1 for
 /// everything else: input that cannot be used.
 fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.chain().any(|c| c.is::<report::OutUsage>() || c.is::<TopicUsage>() || c.is::<WriteUsage>()) {
+    if e.chain().any(|c| {
+        c.is::<report::OutUsage>() || c.is::<TopicUsage>() || c.is::<WriteUsage>() || c.is::<LiveUsage>()
+    }) {
         2
     } else {
         1

@@ -53,7 +53,9 @@
 //! - `live` (feature `live`) is `robot-vitals monitor`: the profile's topics subscribed over
 //!   Zenoh (`rmw_zenoh` or `zenoh-bridge-ros2dds` keys), sampled and analysed tick by tick as
 //!   they arrive ([`analysis::Analysis::extend`]), the health published back as
-//!   `/diagnostics` and `/robot_vitals/health`, the messages recorded as MCAP.
+//!   `/diagnostics` and `/robot_vitals/health`, the messages recorded as MCAP. With both
+//!   features, `tune --live` runs the monitor on a thread (`app::live`) and the tuner retunes
+//!   its snapshots ([`live::Snapshots`]): an `Analysis` crosses, nothing else.
 //! - [`cli`] is the command line: it loads what a command needs (with its progress bar) and
 //!   hands it to the part that does the work; `main.rs` only calls it.
 //!

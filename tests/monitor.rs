@@ -22,10 +22,11 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use common::cdr::{CdrReader, decode_float64};
+use common::zenoh::{Recorded, free_port, key, messages, peer, replay};
 use robot_vitals::live::zenoh::{self, Wait as _};
 use robot_vitals::live::{self, KeyFormat, LiveSession, MonitorOptions, MonitorReport, Stamps};
 use robot_vitals::profile::Profile;
-use robot_vitals::recording::{self, RosType};
+use robot_vitals::recording::RosType;
 
 const SAMPLES: [&str; 5] = ["nominal", "laser_noise", "uneven_terrain", "high_friction", "stuck"];
 
@@ -35,24 +36,6 @@ fn sample(name: &str) -> PathBuf {
 
 fn husky() -> Profile {
     Profile::built_in("husky").expect("built-in husky")
-}
-
-/// One recorded message: topic, type, log time, payload.
-type Recorded = (String, RosType, u64, Vec<u8>);
-
-/// The messages of the husky profile's topics in `path`, in log-time order.
-fn messages(path: &Path) -> Vec<Recorded> {
-    let mut rec = recording::open(path).expect("open the sample");
-    let topics: Vec<recording::Topic> = rec.info().topics.clone();
-    let names: Vec<&str> = topics.iter().map(|t| t.name.as_str()).collect();
-    let mut out = Vec::new();
-    rec.read(&names, &mut |m| {
-        if let Some(ty) = m.topic.ros_type() {
-            out.push((m.topic.name.clone(), ty, m.log_time_ns, m.data.to_vec()));
-        }
-    })
-    .expect("read the sample");
-    out
 }
 
 /// `analyze <recording> --out x.csv` through the binary, as a user runs it.
@@ -154,22 +137,6 @@ fn keys_type(ty: RosType) -> String {
 
 // ---- Zenoh on loopback ----
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").expect("a free port").local_addr().expect("its address").port()
-}
-
-/// A peer with multicast scouting off, listening nowhere, connecting to the monitor's port.
-fn peer(port: u16) -> zenoh::Session {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    c.insert_json5("listen/endpoints", "[]").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]")).unwrap();
-    // The monitor may not be listening yet: keep trying for a while rather than fail at once.
-    c.insert_json5("connect/timeout_ms", "10000").unwrap();
-    zenoh::open(c).wait().expect("open the test's session")
-}
-
 /// A monitor listening on `port` in a thread of its own, stopping by itself after `limit`.
 struct Monitor {
     stop: Arc<AtomicBool>,
@@ -242,27 +209,11 @@ impl Monitor {
     }
 }
 
-fn key(topic: &str, ros_type: &str) -> String {
-    format!(
-        "0/{}/{}/RIHS01_{}",
-        topic.trim_start_matches('/'),
-        live::keys::dds_type(ros_type),
-        "0".repeat(64)
-    )
-}
-
-/// Publishes a message of the wrong type on a mapped topic until the monitor warns of it: then
-/// its subscriptions, and the test session's own subscriptions, are in place.
+/// Waits until the monitor's subscriptions, and the test session's own, are in place.
 fn until_subscribed(session: &zenoh::Session, monitor: &Monitor) {
-    let probe = key("/odometry/filtered", "std_msgs/msg/String");
-    let until = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < until {
-        session.put(&probe, vec![0u8, 1, 0, 0]).wait().expect("put");
-        if monitor.wait_warning("which its inputs do not take", Duration::from_millis(100)).is_some() {
-            return;
-        }
-    }
-    panic!("the monitor never answered on loopback");
+    common::zenoh::until_subscribed(session, &mut |wait| {
+        monitor.wait_warning("which its inputs do not take", wait).is_some()
+    });
 }
 
 /// What the test session received from the monitor: key → payloads in order.
@@ -286,26 +237,6 @@ fn observe(session: &zenoh::Session) -> (Received, Vec<zenoh::pubsub::Subscriber
         );
     }
     (got, subs)
-}
-
-/// Publishes `messages` at `speed` × real time of their log times.
-fn replay(session: &zenoh::Session, messages: &[Recorded], speed: f64) {
-    let Some(first) = messages.first().map(|m| m.2) else { return };
-    let start = Instant::now();
-    let publishers: BTreeMap<String, zenoh::pubsub::Publisher<'static>> = messages
-        .iter()
-        .map(|(topic, ty, _, _)| key(topic, ty.ros2_name()))
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .map(|k| (k.clone(), session.declare_publisher(k).wait().expect("publisher")))
-        .collect();
-    for (topic, ty, t, data) in messages {
-        let due = Duration::from_secs_f64((t - first) as f64 * 1e-9 / speed);
-        if let Some(wait) = due.checked_sub(start.elapsed()) {
-            std::thread::sleep(wait);
-        }
-        publishers[&key(topic, ty.ros2_name())].put(data.clone()).wait().expect("put");
-    }
 }
 
 /// A `diagnostic_msgs/msg/DiagnosticArray` with one status.

@@ -169,3 +169,74 @@ fn check_rrd(rrd: &Path, csv: &str) {
     let got: Vec<f64> = health.iter().take(expected.len()).map(|(_, v)| *v).collect();
     assert_eq!(got, expected, "the .rrd's health is the CSV's");
 }
+
+/// The Python interpreter of the tools' virtual environment (`$ROBOT_VITALS_VENV`, else
+/// `~/.cache/robot-vitals/venv`, as `.ci/run` makes it), when it has `zenoh` (eclipse-zenoh) and
+/// `mcap`.
+fn python_with_zenoh() -> Option<PathBuf> {
+    let venv = std::env::var_os("ROBOT_VITALS_VENV")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/robot-vitals/venv")))?;
+    let python = venv.join("bin/python");
+    let ok = Command::new(&python).args(["-c", "import zenoh, mcap"]).output().ok()?.status.success();
+    ok.then_some(python)
+}
+
+/// Another program's Zenoh publishing, as a robot's would be: `scripts/zenoh_play.py` (the
+/// eclipse-zenoh Python binding, its own process) plays a sample at 20× in each key format, and
+/// `monitor` connected to it gives `analyze`'s CSV byte for byte.
+#[test]
+fn a_recording_played_by_the_python_zenoh_binding_gives_analyzes_numbers_in_both_key_formats() {
+    let Some(python) = python_with_zenoh() else {
+        eprintln!(
+            "skipping: no venv with eclipse-zenoh and mcap (pip install eclipse-zenoh mcap into \
+             ~/.cache/robot-vitals/venv; .ci/run does)"
+        );
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = sample("laser_noise");
+    let offline = analyze_csv(&path, &dir.path().join("offline.csv"));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/zenoh_play.py");
+    for format in ["rmw_zenoh", "ros2dds"] {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut player = Command::new(&python)
+            .arg(&script)
+            .arg(&path)
+            .args(["--speed", "20", "--wait", "30", "--key-format", format, "--listen", &endpoint])
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start the player");
+        let csv = dir.path().join(format!("{format}.csv"));
+        // The player plays for about 2.5 s once the monitor subscribes; 40 s bounds it all.
+        let monitor = Command::new(env!("CARGO_BIN_EXE_robot-vitals"))
+            .args(["monitor", "--stamps", "header", "--duration", "40", "--key-format", format])
+            .args(["--connect", &endpoint, "--out"])
+            .arg(&csv)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start the monitor");
+        let until = Instant::now() + Duration::from_secs(40);
+        let played = loop {
+            if let Some(status) = player.try_wait().expect("wait") {
+                break status;
+            }
+            assert!(Instant::now() < until, "the player never finished");
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        let mut said = String::new();
+        std::io::Read::read_to_string(&mut player.stderr.take().unwrap(), &mut said).unwrap();
+        let pid = monitor.id().to_string();
+        assert!(Command::new("kill").args(["-INT", &pid]).status().expect("kill -INT").success());
+        let out = monitor.wait_with_output().expect("the monitor");
+        assert!(played.success(), "{format}: the player failed: {said}");
+        assert!(out.status.success(), "{format}: {}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("0 undecodable, 0 of a wrong type, 0 dropped"), "{format}: {stdout}");
+        let live = std::fs::read_to_string(&csv).expect("the monitor's CSV");
+        assert_eq!(live.lines().count(), offline.lines().count(), "{format}: {stdout}");
+        assert!(live == offline, "{format}: monitor's CSV differs from analyze's");
+    }
+}

@@ -5,7 +5,12 @@
 //! right. After an edit only the changed series go to the viewer, as `DropEntity` then
 //! `AppendToStore` commands in one batch, so the viewer never shows old and new points mixed on
 //! one series and holds the new data by the next frame.
+//!
+//! With `tune --live` the one run grows from a monitor on a thread of its own ([`live`]): each
+//! frame the tuner takes the newest snapshot of the analysis, if any, and sends it whole.
 
+#[cfg(feature = "live")]
+pub mod live;
 pub mod panel;
 pub mod tuner;
 
@@ -130,6 +135,14 @@ impl eframe::App for TuneApp {
         }
         if self.tuner.resampling().is_some() {
             ctx.request_repaint_after(Duration::from_millis(100));
+        }
+        #[cfg(feature = "live")]
+        if let Some(feed) = self.tuner.live_feed() {
+            // Ctrl-C in the terminal stops the monitor: the window goes with it.
+            if feed.stopper().requested() {
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            ctx.request_repaint_after(live::SNAPSHOT_EVERY / 2);
         }
         self.viewer_app.logic(ctx, frame);
     }

@@ -232,8 +232,11 @@ fn experiment_section(ui: &mut egui::Ui, tuner: &Tuner, actions: &mut Vec<Action
 fn recording_section(ui: &mut egui::Ui, tuner: &Tuner) {
     let a = tuner.analysis();
     let s = a.summary();
-    ui.heading("Recording");
+    ui.heading(if tuner.is_live() { "Live stream" } else { "Recording" });
     ui.label(tuner.info.name());
+    if let Some(description) = tuner.live_description() {
+        ui.label(description);
+    }
     ui.label(format!(
         "{:.1} s analysed, {} ticks at {} Hz",
         s.duration_s,
@@ -299,15 +302,32 @@ fn profile_section(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState,
     if ui.checkbox(&mut tuner.keep_previous, "keep the previous run as faint reference").changed() {
         // Nothing to recompute; it applies from the next change.
     }
-    topics_section(ui, tuner, actions);
-    // Every setting of the table outside the health, which has a section of its own.
+    if tuner.is_live() {
+        live_topics(ui, tuner);
+    } else {
+        topics_section(ui, tuner, actions);
+    }
+    // Every setting of the table outside the health, which has a section of its own. Live, the
+    // rate is the monitor's: another needs the messages again, which it does not keep.
     for spec in SETTINGS.iter().filter(|s| !s.key.starts_with("health.")) {
-        if setting_widget(ui, &mut tuner.profile, spec) {
+        let fixed = tuner.is_live() && spec.key == "sampling.rate_hz";
+        let changed = ui.add_enabled_ui(!fixed, |ui| setting_widget(ui, &mut tuner.profile, spec));
+        changed.response.on_disabled_hover_text("fixed while live: tune the --record file afterwards");
+        if changed.inner {
             actions.push(Action::Changed);
         }
     }
     if !tuner.status.is_empty() {
         ui.label(&tuner.status);
+    }
+}
+
+/// Live, each role's topic as the monitor subscribes to it: fixed while it runs.
+fn live_topics(ui: &mut egui::Ui, tuner: &Tuner) {
+    use crate::inputs::Input;
+    ui.label("topics (fixed while live)");
+    for input in Input::ALL {
+        ui.label(format!("{}: {}", input.role(), tuner.profile.topic(input).unwrap_or("none")));
     }
 }
 

@@ -110,6 +110,9 @@ pub struct Tuner {
     sent: HashMap<SeriesKey, Vec<Option<f64>>>,
     resample: Option<Resample>,
     suggested: Option<(PathBuf, Vec<crate::mapping::Choice>)>,
+    /// With `tune --live`, the stream the one run grows from.
+    #[cfg(feature = "live")]
+    live: Option<super::live::LiveFeed>,
 }
 
 /// What [`Tuner::apply`] did.
@@ -233,7 +236,58 @@ impl Tuner {
             sent: HashMap::new(),
             resample: None,
             suggested: None,
+            #[cfg(feature = "live")]
+            live: None,
         }
+    }
+
+    /// A session on a live stream (`tune --live`): the monitor runs on `options` on a thread of
+    /// its own, and [`Tuner::poll`] takes what it has analysed so far, retuned under the
+    /// profile being edited. It starts empty, under `options.profile`.
+    #[cfg(feature = "live")]
+    pub fn live(
+        options: crate::live::MonitorOptions,
+        description: String,
+        profile_path: Option<PathBuf>,
+        profile_source: String,
+    ) -> Self {
+        let analysis = crate::live::LiveSession::new(&options.profile, options.stamps).snapshot();
+        // What the window names the run after: the recording being written, else the stream.
+        let info = RecordingInfo {
+            path: options.record.clone().unwrap_or_else(|| PathBuf::from("live")),
+            format: crate::recording::Format::Mcap,
+            topics: Vec::new(),
+            start_ns: None,
+            end_ns: None,
+            size_bytes: 0,
+        };
+        let profile = options.profile.clone();
+        let mut tuner = Self::new(info.path.clone(), info, analysis, profile, profile_path, profile_source);
+        tuner.live = Some(super::live::LiveFeed::start(options, description));
+        tuner.status = "waiting for the first tick…".into();
+        tuner
+    }
+
+    /// The live stream, with `tune --live`.
+    #[cfg(feature = "live")]
+    pub fn live_feed(&mut self) -> Option<&mut super::live::LiveFeed> {
+        self.live.as_mut()
+    }
+
+    /// Where the live stream comes from, with `tune --live`.
+    pub fn live_description(&self) -> Option<&str> {
+        #[cfg(feature = "live")]
+        return self.live.as_ref().map(|f| f.description.as_str());
+        #[cfg(not(feature = "live"))]
+        None
+    }
+
+    /// Whether the session grows from a live stream: its rate and topics are then fixed.
+    pub fn is_live(&self) -> bool {
+        #[cfg(feature = "live")]
+        return self.live.is_some();
+        #[cfg(not(feature = "live"))]
+        false
     }
 
     /// The current analysis (with several runs, the selected run's).
@@ -401,6 +455,16 @@ impl Tuner {
             return Ok(Applied::Nothing);
         }
         if needs_resample(self.analysis().profile(), &self.profile) {
+            if self.is_live() {
+                // The monitor keeps ticks, not messages: another grid needs them again.
+                self.profile.sampling = self.analysis().profile().sampling.clone();
+                self.profile.topics = self.analysis().profile().topics.clone();
+                self.profile.goal = self.analysis().profile().goal;
+                self.status = "the rate and the topics are fixed while live: tune the --record \
+                               file afterwards to change them"
+                    .into();
+                return Ok(Applied::Nothing);
+            }
             self.start_resample();
             return Ok(Applied::Resampling);
         }
@@ -520,6 +584,10 @@ impl Tuner {
     /// Picks up a finished background re-read and sends the new analyses whole. Returns whether
     /// one finished.
     pub fn poll(&mut self, viewer: &mut dyn ViewerSink) -> Result<bool, VizError> {
+        #[cfg(feature = "live")]
+        if self.live.is_some() {
+            return self.poll_live(viewer);
+        }
         let Some(resample) = &self.resample else { return Ok(false) };
         let result = match resample.result.try_recv() {
             Ok(r) => r,
@@ -553,6 +621,33 @@ impl Tuner {
                 self.status = format!("re-read failed: {e}");
             }
         }
+        Ok(true)
+    }
+
+    /// Takes the live stream's latest snapshot, if new: retuned under the profile the analysis
+    /// is under (the last one applied) and sent whole. The summary's baseline becomes the
+    /// snapshot's own, under the monitor's profile, so the panel's deltas say what the edits do
+    /// to the same ticks. Returns whether one came.
+    #[cfg(feature = "live")]
+    fn poll_live(&mut self, viewer: &mut dyn ViewerSink) -> Result<bool, VizError> {
+        let Some(feed) = &mut self.live else { return Ok(false) };
+        if let Some(w) = feed.warnings().pop() {
+            self.status = w;
+        }
+        if let Some(end) = feed.ended() {
+            self.status = end.to_owned();
+        }
+        let Some(snapshot) = feed.take() else { return Ok(false) };
+        let mut analysis = Analysis::clone(&snapshot);
+        self.baseline = analysis.summary();
+        let applied = self.analysis().profile().clone();
+        analysis.update(&applied);
+        if self.status.starts_with("waiting for the first tick") {
+            self.status.clear();
+        }
+        self.runs.runs[0].analysis = analysis;
+        let chunks = self.full_update()?;
+        viewer.replace(chunks);
         Ok(true)
     }
 

@@ -20,8 +20,10 @@
 //! [`Snapshots::latest`]: an [`crate::analysis::Analysis`] of everything so far (open-ended),
 //! which it retunes with [`crate::analysis::Analysis::update`] exactly as a recording's (the
 //! whole history re-analysed under the panel's profile; `tests/monitor.rs` checks that a
-//! retuned snapshot equals a fresh analysis). A change that needs the messages sampled again
-//! ([`crate::analysis::needs_resample`]: the rate, the topics) re-reads the `--record` file. A
+//! retuned snapshot equals a fresh analysis, `tests/tune_live.rs` the window's numbers against
+//! `analyze`). A change that needs the messages sampled again
+//! ([`crate::analysis::needs_resample`]: the rate, the topics) is refused while live, since the
+//! session keeps ticks, not messages; `tune` on the `--record` file makes it afterwards. A
 //! program without the monitor's thread can own a [`LiveSession`] and feed it itself.
 //!
 //! Fidelity: the same messages give the same numbers as `analyze` on a recording of them, tick

@@ -15,6 +15,8 @@ use robot_vitals::vitals::REGISTRY;
 pub mod cdr;
 #[cfg(feature = "gui")]
 pub mod viewer;
+#[cfg(feature = "live")]
+pub mod zenoh;
 
 /// One message to write: the kit's, its log time 10⁹ s after the epoch plus the drive's time.
 pub type Msg = Message;
