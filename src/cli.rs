@@ -535,13 +535,39 @@ fn tune_live(args: &TuneArgs, topics: &[TopicOverride]) -> Result<()> {
         // A second handler (a program that set one) is not an error worth stopping for.
         let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
     }
-    let shown = crate::app::run(tuner);
-    // The window may not drop the tuner (and with it the feed) before the process ends.
-    if let Some(end) = stopper.and_then(|s| s.stop()) {
-        eprintln!("{}", crate::app::live::describe(&end));
-        end?;
+    // The window opens on the first ticks: the viewer then starts from data, as with a recording.
+    eprintln!("waiting for the first tick…");
+    while tuner.analysis().is_empty() && !stopper.as_ref().is_some_and(|s| s.requested()) {
+        tuner.poll(&mut crate::app::tuner::NoViewer)?;
+        if let Some(end) = tuner.live_feed().and_then(|f| f.ended().map(str::to_owned)) {
+            anyhow::bail!("{end}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    shown
+    let shown = if stopper.as_ref().is_some_and(|s| s.requested()) {
+        drop(tuner);
+        Ok(())
+    } else {
+        crate::app::run(tuner)
+    };
+    // The window may not drop the tuner (and with it the feed) before the process ends: stop
+    // and wait here, so that the recording is complete; whoever joined left how it ended.
+    let summary = stopper.and_then(|stop| {
+        let _ = stop.stop();
+        stop.summary()
+    });
+    if shown.is_err()
+        && let Some(s) = &summary
+    {
+        eprintln!("{}", s.line);
+    }
+    shown?;
+    match summary {
+        Some(s) if s.failed => anyhow::bail!("{}", s.line),
+        Some(s) => eprintln!("{}", s.line),
+        None => {}
+    }
+    Ok(())
 }
 
 fn analyze(

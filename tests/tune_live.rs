@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::viewer::Recorder;
+use common::viewer::{Recorder, Store};
 use common::zenoh::{free_port, messages, peer, replay, until_subscribed};
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
@@ -97,7 +97,8 @@ fn a_live_stream_grows_the_window_and_an_edit_retunes_its_whole_history_as_analy
     let port = free_port();
     let record = dir.path().join("live.mcap");
     let mut tuner = live_tuner(port, Some(record.clone()), Duration::from_secs(90));
-    let mut viewer = Recorder::default();
+    // A real viewer store, fed as the window feeds it.
+    let mut viewer = Store::new();
     assert!(tuner.is_live());
     assert_eq!(tuner.analysis().len(), 0, "it opens empty");
 
@@ -162,9 +163,19 @@ fn a_live_stream_grows_the_window_and_an_edit_retunes_its_whole_history_as_analy
     let husky_csv = analyze_csv(&path, Path::new("husky"), &dir.path().join("husky.csv"));
     assert_ne!(husky_csv, offline, "the edit changed nothing: the test proves nothing");
 
-    // The viewer holds the last snapshot's health, every defined tick.
-    let (_, health) = viewer.replaced.iter().rfind(|(p, _)| p == "health/health").expect("health sent");
-    assert_eq!(health.num_rows(), tuner.analysis().health().iter().flatten().count());
+    // The viewer's store holds the last snapshot's health, every defined tick, and nothing
+    // of the snapshots before.
+    for (path, values) in [
+        ("health/health", tuner.analysis().health().to_vec()),
+        ("vitals/laser_noise/p_suffering", tuner.analysis().vital(4).p.to_vec()),
+    ] {
+        let rows = viewer.0.storage_engine().store().num_physical_temporal_events_for_component_on_timeline(
+            &robot_vitals::viz::TIMELINE.into(),
+            &path.into(),
+            rerun::Scalars::descriptor_scalars().component,
+        );
+        assert_eq!(rows, values.iter().flatten().count() as u64, "{path}");
+    }
 }
 
 #[test]

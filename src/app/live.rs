@@ -39,8 +39,22 @@ const MAX_WARNINGS: usize = 64;
 pub type Ended = Result<MonitorReport, LiveError>;
 
 /// The monitor's thread, shared between the feed and its [`LiveStop`]s: whoever stops first
-/// joins it.
-type Thread = Arc<Mutex<Option<JoinHandle<Ended>>>>;
+/// joins it, and leaves how it ended in words for the others.
+#[derive(Clone, Default)]
+struct Thread {
+    handle: Arc<Mutex<Option<JoinHandle<Ended>>>>,
+    summary: Arc<Mutex<Option<Summary>>>,
+}
+
+/// How the monitor's thread ended, for whoever did not join it: the window may have, and the
+/// command still owes its user the exit code.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// [`describe`]'s line.
+    pub line: String,
+    /// Whether the monitor ended on an error.
+    pub failed: bool,
+}
 
 /// The live stream as the tuning window reads it.
 pub struct LiveFeed {
@@ -69,6 +83,11 @@ impl LiveStop {
         join(&self.thread)
     }
 
+    /// How the stream ended, once its thread has been joined (by anyone).
+    pub fn summary(&self) -> Option<Summary> {
+        self.thread.summary.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
     /// Whether the stop flag is set (Ctrl-C sets it too).
     pub fn requested(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
@@ -81,8 +100,11 @@ impl LiveStop {
 }
 
 fn join(thread: &Thread) -> Option<Ended> {
-    let handle = thread.lock().unwrap_or_else(|e| e.into_inner()).take()?;
-    Some(handle.join().unwrap_or_else(|_| Err(LiveError::Sink("the monitor's thread panicked".into()))))
+    let handle = thread.handle.lock().unwrap_or_else(|e| e.into_inner()).take()?;
+    let end = handle.join().unwrap_or_else(|_| Err(LiveError::Sink("the monitor's thread panicked".into())));
+    let summary = Summary { line: describe(&end), failed: end.is_err() };
+    *thread.summary.lock().unwrap_or_else(|e| e.into_inner()) = Some(summary);
+    Some(end)
 }
 
 impl LiveFeed {
@@ -101,16 +123,20 @@ impl LiveFeed {
                 })
             })
             .map_err(|e| LiveError::Sink(format!("starting the monitor's thread: {e}")));
-        let (thread, ended) = match handle {
-            Ok(h) => (Arc::new(Mutex::new(Some(h))), None),
-            Err(e) => (Arc::new(Mutex::new(None)), Some(e.to_string())),
+        let thread = Thread::default();
+        let ended = match handle {
+            Ok(h) => {
+                *thread.handle.lock().unwrap_or_else(|e| e.into_inner()) = Some(h);
+                None
+            }
+            Err(e) => Some(e.to_string()),
         };
         Self { snapshots, seen: None, stop, thread, warnings, ended, description }
     }
 
     /// A handle that stops the monitor from elsewhere.
     pub fn stopper(&self) -> LiveStop {
-        LiveStop { stop: Arc::clone(&self.stop), thread: Arc::clone(&self.thread) }
+        LiveStop { stop: Arc::clone(&self.stop), thread: self.thread.clone() }
     }
 
     /// The latest snapshot, when it is one not taken before.
@@ -134,7 +160,8 @@ impl LiveFeed {
     /// Why the stream ended, once the monitor's thread has: its error, or how much it saw.
     pub fn ended(&mut self) -> Option<&str> {
         if self.ended.is_none() {
-            let finished = self.thread.lock().unwrap_or_else(|e| e.into_inner()).as_ref()?.is_finished();
+            let finished =
+                self.thread.handle.lock().unwrap_or_else(|e| e.into_inner()).as_ref()?.is_finished();
             if finished {
                 self.ended = join(&self.thread).map(|end| describe(&end));
             }

@@ -14,6 +14,7 @@ pub mod live;
 pub mod panel;
 pub mod tuner;
 
+use std::collections::HashSet;
 use std::time::Duration;
 
 use anyhow::Context as _;
@@ -41,19 +42,48 @@ impl rerun::sink::LogSink for ChannelSink {
 }
 
 /// The embedded viewer as a [`ViewerSink`]: edits go in as store commands.
+///
+/// Rerun 0.36's `AppendToStore` adds chunks without telling the viewer's per-store caches, so
+/// an entity whose series first reaches the store that way is never given a visualizer and
+/// stays blank (a live series whose first values come after the window opened, a "previous"
+/// series). So the first temporal data of an entity goes through the log stream, which the
+/// viewer ingests with its events, and only later replacements as `DropEntity` then
+/// `AppendToStore`.
+///
+/// The order holds because each frame the viewer ingests its log messages first and runs its
+/// commands after, at the end of its `logic` and of its `ui`: everything the window sends goes
+/// after the viewer's `logic` (the tuner's poll) or before its `ui` (the panel's actions), so
+/// a frame's commands (a drop of the roots on a change of run) run before the log messages sent
+/// with them, which `replace` flushes into the channel at once rather than leave to the
+/// batcher's timer. A command can overtake first data only if the log backlog outlasts a
+/// frame's ingest budget (10 ms) until that entity's next change; first data is small.
 pub struct EmbeddedViewer {
     commands: re_viewer::CommandSender,
     store_id: StoreId,
     egui: egui::Context,
+    stream: rerun::RecordingStream,
+    announced: HashSet<String>,
 }
 
 impl ViewerSink for EmbeddedViewer {
     fn replace(&mut self, chunks: Vec<(String, Chunk)>) {
-        for (path, _) in &chunks {
+        let first: HashSet<String> = chunks
+            .iter()
+            .filter(|(path, c)| !c.is_static() && !c.is_empty() && !self.announced.contains(path))
+            .map(|(path, _)| path.clone())
+            .collect();
+        let (new, known): (Vec<_>, Vec<_>) = chunks.into_iter().partition(|(path, _)| first.contains(path));
+        self.announced.extend(first);
+        for (path, _) in &known {
             self.commands.send_system(SystemCommand::DropEntity(self.store_id.clone(), path.as_str().into()));
         }
-        let chunks = chunks.into_iter().map(|(_, c)| c).collect();
-        self.commands.send_system(SystemCommand::AppendToStore(self.store_id.clone(), chunks));
+        let known = known.into_iter().map(|(_, c)| c).collect();
+        self.commands.send_system(SystemCommand::AppendToStore(self.store_id.clone(), known));
+        // Nothing of these entities' series is in the store yet: nothing to drop first.
+        self.stream.send_chunks(new.into_iter().map(|(_, c)| c));
+        // Into the channel now, so that no later command overtakes them. The channel does not
+        // refuse: a flush that fails or waits leaves the chunks to the batcher, later.
+        let _ = self.stream.flush_with_timeout(Duration::from_millis(200));
         self.egui.request_repaint();
     }
 
@@ -130,6 +160,9 @@ impl eframe::App for TuneApp {
     }
 
     fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
+        // The viewer first: what the poll sends then reaches it in the order sent (see
+        // `EmbeddedViewer`).
+        self.viewer_app.logic(ctx, frame);
         if let Err(e) = self.tuner.poll(&mut self.viewer) {
             self.tuner.status = e.to_string();
         }
@@ -144,7 +177,6 @@ impl eframe::App for TuneApp {
             }
             ctx.request_repaint_after(live::SNAPSHOT_EVERY / 2);
         }
-        self.viewer_app.logic(ctx, frame);
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
@@ -171,10 +203,18 @@ pub fn run(mut tuner: Tuner) -> anyhow::Result<()> {
         .buffered()?;
     rec.set_sink(Box::new(ChannelSink(tx)));
     tuner.layout().send(&rec)?;
-    rec.send_chunks(tuner.full_update()?.into_iter().map(|(_, c)| c));
+    let first = tuner.full_update()?;
+    let mut announced = HashSet::new();
+    for (path, chunk) in &first {
+        if !chunk.is_static() && !chunk.is_empty() {
+            announced.insert(path.clone());
+        }
+    }
+    rec.send_chunks(first.into_iter().map(|(_, c)| c));
     let store_id =
         rec.store_info().map(|i| i.store_id.clone()).context("the recording stream has no store")?;
 
+    let stream_for_viewer = rec.clone();
     let main_thread = re_viewer::MainThreadToken::i_promise_i_am_on_the_main_thread();
     let mut options = re_viewer::native::eframe_options(None);
     options.viewport = options
@@ -202,7 +242,13 @@ pub fn run(mut tuner: Tuner) -> anyhow::Result<()> {
                 (commands.clone(), command_rx),
             );
             viewer_app.add_log_receiver(rx);
-            let viewer = EmbeddedViewer { commands, store_id, egui: cc.egui_ctx.clone() };
+            let viewer = EmbeddedViewer {
+                commands,
+                store_id,
+                egui: cc.egui_ctx.clone(),
+                stream: stream_for_viewer,
+                announced,
+            };
             Ok(Box::new(TuneApp { viewer_app, viewer, tuner, panel: Default::default() }))
         }),
     )

@@ -42,6 +42,15 @@ pub trait ViewerSink {
     fn seek(&mut self, timeline: &'static str, time_ns: i64);
 }
 
+/// A [`ViewerSink`] that shows nothing: for polling a session before its window opens.
+pub struct NoViewer;
+
+impl ViewerSink for NoViewer {
+    fn replace(&mut self, _: Vec<(String, Chunk)>) {}
+    fn drop_entities(&mut self, _: &[String]) {}
+    fn seek(&mut self, _: &'static str, _: i64) {}
+}
+
 /// Series as (entity path, chunk) pairs, the form a viewer's store takes.
 fn chunks_of(series: &[viz::Series]) -> Result<Vec<(String, Chunk)>, VizError> {
     series.iter().map(|s| Ok((s.path.clone(), s.to_chunk()?))).collect()
@@ -374,7 +383,10 @@ impl Tuner {
 
     /// Where the layout starts: the run's rows, and the experiment tab with several runs.
     pub fn layout(&self) -> viz::blueprint::Layout {
-        viz::blueprint::Layout::of_runs(self.runs.runs.iter().map(|r| &r.analysis), self.is_experiment())
+        let layout =
+            viz::blueprint::Layout::of_runs(self.runs.runs.iter().map(|r| &r.analysis), self.is_experiment());
+        // Live, the path grows past any frame drawn now: the viewer frames it as it goes.
+        if self.is_live() { viz::blueprint::Layout { world: None, ..layout } } else { layout }
     }
 
     /// Whether the edited profile differs from its file.
