@@ -22,7 +22,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use common::cdr::{CdrReader, decode_float64};
-use common::zenoh::{Recorded, free_port, key, messages, peer, replay};
+use common::zenoh::{Recorded, free_port, key, loopback_options, messages, peer, replay};
 use robot_vitals::live::zenoh::{self, Wait as _};
 use robot_vitals::live::{self, KeyFormat, LiveSession, MonitorOptions, MonitorReport, Stamps};
 use robot_vitals::profile::Profile;
@@ -162,20 +162,7 @@ fn monitor_keyed(
     csv: Option<PathBuf>,
     limit: Duration,
 ) -> Monitor {
-    let options = MonitorOptions {
-        profile: husky(),
-        connection: live::Connection {
-            connect: Vec::new(),
-            listen: vec![format!("tcp/127.0.0.1:{port}")],
-            config: None,
-        },
-        key_format,
-        domain: 0,
-        stamps,
-        record,
-        csv,
-        duration: Some(limit),
-    };
+    let options = MonitorOptions { key_format, stamps, record, csv, ..loopback_options(port, limit) };
     let stop = Arc::new(AtomicBool::new(false));
     let (tx, warnings) = channel();
     let flag = Arc::clone(&stop);

@@ -15,41 +15,23 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::viewer::{Recorder, Store};
-use common::zenoh::{free_port, messages, peer, replay, until_subscribed};
+use common::zenoh::{free_port, loopback_options, messages, peer, replay, until_subscribed};
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use rerun::external::egui;
 use rerun::external::egui::accesskit::Role;
 use robot_vitals::app::panel::{self, PanelState};
 use robot_vitals::app::tuner::{Applied, Tuner};
+use robot_vitals::live::MonitorOptions;
 use robot_vitals::live::zenoh::Wait as _;
-use robot_vitals::live::{self, MonitorOptions, Stamps};
-use robot_vitals::profile::Profile;
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(format!("{name}.mcap"))
 }
 
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
-
 /// A live tuning session whose monitor listens on `port` and stops by itself after `limit`.
 fn live_tuner(port: u16, record: Option<PathBuf>, limit: Duration) -> Tuner {
-    let options = MonitorOptions {
-        profile: husky(),
-        connection: live::Connection {
-            connect: Vec::new(),
-            listen: vec![format!("tcp/127.0.0.1:{port}")],
-            config: None,
-        },
-        key_format: live::KeyFormat::RmwZenoh,
-        domain: 0,
-        stamps: Stamps::Header,
-        record,
-        csv: None,
-        duration: Some(limit),
-    };
+    let options = MonitorOptions { record, ..loopback_options(port, limit) };
     Tuner::live(options, format!("loopback :{port}"), None, "husky".into())
 }
 

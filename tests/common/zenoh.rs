@@ -6,8 +6,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use robot_vitals::live::keys;
 use robot_vitals::live::zenoh::{self, Wait as _};
+use robot_vitals::live::{self, MonitorOptions, keys};
+use robot_vitals::profile::Profile;
 use robot_vitals::recording::{self, RosType};
 
 /// One recorded message: topic, type, log time, payload.
@@ -31,6 +32,26 @@ pub fn messages(path: &Path) -> Vec<Recorded> {
 /// A TCP port free on loopback now.
 pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").expect("a free port").local_addr().expect("its address").port()
+}
+
+/// The monitor of these tests: the husky profile, listening on loopback `port` (the test's
+/// peer connects to it), `rmw_zenoh` keys, header stamps, nothing written, stopping by itself
+/// after `limit`. A test changes what it needs with `..loopback_options(port, limit)`.
+pub fn loopback_options(port: u16, limit: Duration) -> MonitorOptions {
+    MonitorOptions {
+        profile: Profile::built_in("husky").expect("built-in husky"),
+        connection: live::Connection {
+            connect: Vec::new(),
+            listen: vec![format!("tcp/127.0.0.1:{port}")],
+            config: None,
+        },
+        key_format: live::KeyFormat::RmwZenoh,
+        domain: 0,
+        stamps: live::Stamps::Header,
+        record: None,
+        csv: None,
+        duration: Some(limit),
+    }
 }
 
 /// A peer with multicast scouting off, listening nowhere, connecting to the monitor's port.
