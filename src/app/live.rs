@@ -163,7 +163,9 @@ impl LiveFeed {
             let finished =
                 self.thread.handle.lock().unwrap_or_else(|e| e.into_inner()).as_ref()?.is_finished();
             if finished {
-                self.ended = join(&self.thread).map(|end| describe(&end));
+                join(&self.thread);
+                self.ended =
+                    self.thread.summary.lock().unwrap_or_else(|e| e.into_inner()).clone().map(|s| s.line);
             }
         }
         self.ended.as_deref()
@@ -182,7 +184,7 @@ impl Drop for LiveFeed {
 }
 
 /// One line on how the stream ended.
-pub fn describe(end: &Ended) -> String {
+fn describe(end: &Ended) -> String {
     match end {
         Ok(report) => format!(
             "live stream stopped: {} ticks, {} message(s) received, {} sampled{}",

@@ -273,7 +273,7 @@ impl Tuner {
         let profile = options.profile.clone();
         let mut tuner = Self::new(info.path.clone(), info, analysis, profile, profile_path, profile_source);
         tuner.live = Some(super::live::LiveFeed::start(options, description));
-        tuner.status = "waiting for the first tick…".into();
+        tuner.status = WAITING.into();
         tuner
     }
 
@@ -654,7 +654,8 @@ impl Tuner {
         self.baseline = analysis.summary();
         let applied = self.analysis().profile().clone();
         analysis.update(&applied);
-        if self.status.starts_with("waiting for the first tick") {
+        // The first ticks end the wait that `Tuner::live` announced.
+        if self.analysis().is_empty() && !analysis.is_empty() && self.status == WAITING {
             self.status.clear();
         }
         self.runs.runs[0].analysis = analysis;
@@ -744,6 +745,10 @@ impl Tuner {
 
 /// The entity roots of the run shown in full; selecting another run drops them first, so that
 /// nothing of the previous run (its scans, its goal) stays.
+/// The status of a live session before its first tick.
+#[cfg(feature = "live")]
+const WAITING: &str = "waiting for the first tick…";
+
 const RUN_ROOTS: [&str; 4] = ["vitals", "health", "world", "profile"];
 
 /// A run's name in the legend and the run list: its label and its recording's name.
