@@ -1,10 +1,12 @@
 # Clearpath Husky A200, as in Ramesh, Stolkin and Chiou, "Robot Vitals and Robot Health" (the
 # paper's simulated and real Husky, ROS Melodic, move_base + robot_localization).
-# Every vital constant below is the paper's (section in the comment); speeds are the Husky's.
+# Each constant's comment names where its value comes from: "paper §… (n)" (the paper's section
+# and equation), "authors' code" (the paper gives none; their published code does) or "this
+# tool" (neither does; docs/vitals.md says why). Speeds and topics are the Husky's own.
 robot:
   name: "Clearpath Husky A200"
   nominal_speed: 0.5   # m/s: move_base's max_vel_x in husky_navigation, the speed of an unhindered approach
-  max_speed: 1.0       # m/s: the Husky's top speed (Clearpath datasheet); faster odometry is a runaway
+  max_speed: 1.0       # m/s: the Husky's top speed (§III-D, and Clearpath's datasheet); faster odometry is a runaway
 topics:
   ekf_odometry: /odometry/filtered                 # robot_localization's EKF (husky_control)
   raw_odometry: /husky_velocity_controller/odom    # wheel odometry of the diff-drive controller
@@ -13,44 +15,45 @@ topics:
   goal: [/move_base/current_goal, /move_base_simple/goal]  # tried in order: move_base republishes every goal on current_goal (the authors' nodes read it); RViz's alone come on move_base_simple
 goal: null             # no fixed goal: it comes from the goal topic
 sampling:
-  rate_hz: 1.0         # one tick per second (§III)
+  rate_hz: 1.0         # paper §III-B: one reading per second
 task:
-  goal_tolerance: 0.5  # m: move_base's xy_goal_tolerance is 0.2–0.5 m; the paper's runs end at the goal
+  goal_tolerance: 0.5  # m: move_base's xy_goal_tolerance is 0.2–0.5 m; also: a goal re-sent within it is the same goal
+  abort_after_s: null  # paper §V ends a trial stuck for 30 s; off here
 vitals:
   goal_progress:       # ḋ_g (§III-A)
     enabled: true
-    weight: 1.0        # w_v = 1 for every vital (§IV)
-    lag_ticks: 3       # L = 3 (§III-A)
-    normalise: true    # event in [-1, 1] against an ideal approach at nominal_speed
-    a: -6.0            # §III-A
-    b: -0.15           # §III-A
+    weight: 1.0        # P(v) = 1 for every vital (§IV)
+    lag_ticks: 3       # authors' code (RV_SimExp.ipynb: diff(periods=3))
+    normalise: true    # this tool: puts the event on §III-A's [-1, 1]
+    a: -6.0            # paper §III-A (1)
+    b: -0.15           # paper §III-A (1)
   jerk:                # ȧ_z (§III-B)
     enabled: true
     weight: 1.0
-    imu_window_s: 1.0  # one IMU mean per second (§III-B)
-    sigma1: 0.4        # σ₁ (§III-B)
-    sigma2: -0.9       # σ₂ (§III-B)
+    imu_window_s: 1.0  # this tool: §III-B's rolling mean over one reading per second
+    sigma1: 0.4        # paper §III-B (2)
+    sigma2: -0.9       # paper §III-B (2)
   localisation:        # δ̇_loc (§III-C)
     enabled: true
     weight: 1.0
-    drift_rate_threshold_m_per_s: 0.01  # §III-C
-    gain_per_s: 0.2                     # P = min(0.2·e, 1) (§III-C)
+    drift_rate_threshold_m_per_s: 0.01  # this tool: the noise floor of §III-C's "non-zero"
+    gain_per_s: 0.2                     # paper §III-C (3)
   velocity:            # ẋ (§III-D)
     enabled: true
     weight: 1.0
-    stall_speed_m_per_s: 0.01  # §III-D
-    a: 1.5             # §III-D
-    b: 2.5             # §III-D
+    stall_speed_m_per_s: 0.01  # paper §III-D
+    a: 1.5             # paper §III-D (4)
+    b: 2.5             # paper §III-D (4)
   laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
-    image_size_px: 600 # 600×600 image (§III-E)
-    px_per_m: 40.0     # 40 px/m: the LMS-111's 20 m range would overflow it; 7.5 m fits (§III-E)
-    a: 5.0             # §III-E
-    b: 1.0             # §III-E
+    image_size_px: 600 # authors' code (snr_estimator.py)
+    px_per_m: 40.0     # authors' code (snr_estimator.py): 7.5 m of the LMS-111's 20 m fit the image
+    a: 5.0             # paper §III-E
+    b: 1.0             # paper §III-E
 health:
-  combine: mean        # the paper's η with P(v) = w_v = 1 (§IV)
-  window: 10           # ticks (§IV)
-  log_base: 10.0       # §IV
-  alarm_below: -1.4    # the level the paper saw before failures (§VI)
-  alarm_p_above: 0.5   # also an alarm where a window's mean P(suffering) is above this (null: off)
+  combine: mean        # paper §IV (5): the mean of the vitals' P
+  window: 10           # authors' code (RV_SimExp.ipynb: rolling(10)); the paper gives no window
+  log_base: 10.0       # authors' code (log10); the paper gives no base
+  alarm_below: -1.4    # paper §VI: the level seen during failures in Exp II
+  alarm_p_above: 0.5   # this tool: also an alarm where a window's mean P(suffering) is above this (null: off)

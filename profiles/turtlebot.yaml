@@ -1,6 +1,7 @@
 # ROBOTIS TurtleBot3 Burger on ROS 2 nav2, with robot_localization fusing wheel odometry and IMU.
-# The vital constants start from the paper's Husky values except where the robot differs; those
-# are marked. Fit them to your own runs with `robot-vitals fit`.
+# The vital constants start from the Husky's defaults except where the robot differs; each
+# comment names where the value comes from ("paper §… (n)", "authors' code", "this tool"), or
+# the default it departs from and why. Fit them to your own runs with `robot-vitals fit`.
 robot:
   name: "TurtleBot3 Burger"
   nominal_speed: 0.22  # m/s: the Burger's top speed and nav2's max_vel_x for it (ROBOTIS e-Manual)
@@ -13,44 +14,45 @@ topics:
   goal: /goal_pose                  # nav2's goal topic (RViz "Nav2 Goal")
 goal: null
 sampling:
-  rate_hz: 1.0         # paper's rate (§III); the LDS scans at 5 Hz, so every tick has a fresh scan
+  rate_hz: 1.0         # paper §III-B: one reading per second; the LDS scans at 5 Hz, so every tick has a fresh scan
 task:
   goal_tolerance: 0.25 # m: nav2's default xy_goal_tolerance for the TurtleBot3
+  abort_after_s: null  # paper §V ends a trial stuck for 30 s; off here
 vitals:
   goal_progress:       # ḋ_g (§III-A)
     enabled: true
     weight: 1.0
-    lag_ticks: 3       # paper (§III-A)
-    normalise: true    # the event is relative to nominal_speed, so the paper's a, b carry over
-    a: -6.0            # paper (§III-A)
-    b: -0.15           # paper (§III-A)
+    lag_ticks: 3       # authors' code (RV_SimExp.ipynb: diff(periods=3))
+    normalise: true    # this tool: the event is relative to nominal_speed, so the paper's a, b carry over
+    a: -6.0            # paper §III-A (1)
+    b: -0.15           # paper §III-A (1)
   jerk:                # ȧ_z (§III-B)
     enabled: true
     weight: 1.0
-    imu_window_s: 1.0  # paper (§III-B)
-    sigma1: 0.4        # paper (§III-B)
-    sigma2: -0.6       # narrower than the Husky's −0.9: 1 kg and a tall, narrow base topple sooner
+    imu_window_s: 1.0  # this tool: §III-B's rolling mean over one reading per second
+    sigma1: 0.4        # paper §III-B (2)
+    sigma2: -0.6       # default -0.9 (paper §III-B (2)), narrower: 1 kg and a tall, narrow base topple sooner
   localisation:        # δ̇_loc (§III-C)
     enabled: true
     weight: 1.0
-    drift_rate_threshold_m_per_s: 0.005  # half the Husky's 0.01: drift at half the speed scale
-    gain_per_s: 0.2                      # paper (§III-C)
+    drift_rate_threshold_m_per_s: 0.005  # default 0.01 (this tool), halved: drift at half the speed scale
+    gain_per_s: 0.2                      # paper §III-C (3)
   velocity:            # ẋ (§III-D)
     enabled: true
     weight: 1.0
-    stall_speed_m_per_s: 0.005  # half the Husky's 0.01, in proportion to its speed
-    a: 1.5             # paper (§III-D)
-    b: 2.5             # paper (§III-D)
+    stall_speed_m_per_s: 0.005  # default 0.01 (paper §III-D), halved in proportion to its speed
+    a: 1.5             # paper §III-D (4)
+    b: 2.5             # paper §III-D (4)
   laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
-    image_size_px: 600 # paper (§III-E)
-    px_per_m: 80.0     # the LDS reaches 3.5 m: 80 px/m fills the 600 px image as 40 px/m does for 7.5 m
-    a: 5.0             # paper (§III-E)
-    b: 1.0             # paper (§III-E)
+    image_size_px: 600 # authors' code (snr_estimator.py)
+    px_per_m: 80.0     # default 40 (authors' code); the LDS reaches 3.5 m: 80 px/m fills the 600 px image as 40 px/m does 7.5 m
+    a: 5.0             # paper §III-E
+    b: 1.0             # paper §III-E
 health:
-  combine: mean        # §IV
-  window: 10           # §IV
-  log_base: 10.0       # §IV
-  alarm_below: -1.4    # §VI
-  alarm_p_above: 0.5   # also an alarm where a window's mean P(suffering) is above this (null: off)
+  combine: mean        # paper §IV (5)
+  window: 10           # authors' code (RV_SimExp.ipynb: rolling(10))
+  log_base: 10.0       # authors' code (log10)
+  alarm_below: -1.4    # paper §VI
+  alarm_p_above: 0.5   # this tool: also an alarm where a window's mean P(suffering) is above this (null: off)

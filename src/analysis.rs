@@ -24,9 +24,13 @@ use crate::profile::Profile;
 use crate::vitals::{Stage, Vital, registry};
 
 /// Whether going from `old` to `new` needs the recording read again (the tick grid or the
-/// inputs change), rather than an [`Analysis::update`].
+/// inputs change), rather than an [`Analysis::update`]. The goal tolerance is one: the sampler
+/// merges a goal message within it of the goal held into that goal.
 pub fn needs_resample(old: &Profile, new: &Profile) -> bool {
-    old.sampling != new.sampling || old.topics != new.topics || old.goal != new.goal
+    old.sampling != new.sampling
+        || old.topics != new.topics
+        || old.goal != new.goal
+        || old.task.goal_tolerance != new.task.goal_tolerance
 }
 
 /// Whether a vital could be computed on this recording.
@@ -85,6 +89,8 @@ pub struct End {
     pub reached: bool,
     /// T_comp, seconds from t_s to reaching the last goal, when it was reached.
     pub t_comp_s: Option<f64>,
+    /// When the trial was aborted by `task.abort_after_s` (seconds from t_s), if it was.
+    pub aborted_s: Option<f64>,
 }
 
 /// The analysis of one recording, kept up to date with a profile.
@@ -96,7 +102,9 @@ pub struct Analysis {
     vitals: Vec<VitalCache>,
     combine_key: Option<Vec<f64>>,
     p_suffering: Vec<Option<f64>>,
-    /// P(suffering) where every member vital has a P: what the health is taken over.
+    /// The tick that ends the health's warm-up ([`health::ends_warm_up`]), once found.
+    warm_start: Option<usize>,
+    /// P(suffering) from the end of the warm-up on: what the health is taken over.
     p_complete: Vec<Option<f64>>,
     window_mean_p: Vec<Option<f64>>,
     alarms: Vec<Option<AlarmRule>>,
@@ -106,7 +114,7 @@ pub struct Analysis {
     /// [`Analysis::extend`].
     health_sum: WindowSum,
     mean_sum: WindowSum,
-    end_key: Option<f64>,
+    end_key: Option<EndRule>,
     end: End,
     /// Whether the analysis goes on past T_comp ([`Analysis::with_open_end`]).
     open_end: bool,
@@ -144,6 +152,7 @@ impl Analysis {
             vitals: vec![VitalCache::default(); registry().len()],
             combine_key: None,
             p_suffering: Vec::new(),
+            warm_start: None,
             p_complete: Vec::new(),
             window_mean_p: Vec::new(),
             alarms: Vec::new(),
@@ -152,7 +161,7 @@ impl Analysis {
             health_sum: WindowSum::new(profile.health.window),
             mean_sum: WindowSum::new(profile.health.window),
             end_key: None,
-            end: End { ticks: 0, reached: false, t_comp_s: None },
+            end: End { ticks: 0, reached: false, t_comp_s: None, aborted_s: None },
             open_end: false,
             end_search: EndSearch::default(),
             events_key: None,
@@ -229,8 +238,8 @@ impl Analysis {
             self.p_suffering = (0..ticks.len())
                 .map(|k| health::combine(mode, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p)))))
                 .collect();
-            let series: Vec<&[Option<f64>]> = members.iter().map(|(_, _, p)| *p).collect();
-            self.p_complete = health::complete_p(&self.p_suffering, &series);
+            self.warm_start = find_warm_start(ticks, &members, 0);
+            self.p_complete = health::after_warm_up(&self.p_suffering, self.warm_start);
             self.combine_key = Some(combine_key);
             changes.health = true;
         }
@@ -251,12 +260,12 @@ impl Analysis {
             self.health_key = Some(health_key);
             changes.health = true;
         }
-        if self.end_key != Some(profile.task.goal_tolerance) {
+        if self.end_key != Some(EndRule::of(profile)) {
             self.end_search = EndSearch::default();
-            let end = self.end_search.scan(ticks, profile.task.goal_tolerance, self.open_end);
+            let end = self.end_search.scan(ticks, EndRule::of(profile), self.open_end);
             changes.end = end != self.end;
             self.end = end;
-            self.end_key = Some(profile.task.goal_tolerance);
+            self.end_key = Some(EndRule::of(profile));
         }
         // alarm_p_above is in [0, 1] when set, so −1 stands for "off" in the key.
         let events_key =
@@ -346,20 +355,22 @@ impl Analysis {
             s.p.extend(p);
         }
         let members = members(&self.vitals, &self.observability, &profile);
-        let series: Vec<&[Option<f64>]> = members.iter().map(|(_, _, p)| *p).collect();
+        if self.warm_start.is_none() {
+            self.warm_start = find_warm_start(ticks, &members, from);
+        }
         let h = &profile.health;
         let w = h.window.max(1) as f64;
         for k in from..n {
             let combined =
                 health::combine(h.combine, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p))));
             self.p_suffering.push(combined);
-            self.p_complete.push(health::complete_p_at(&self.p_suffering, &series, k));
+            self.p_complete.push(health::after_warm_up_at(&self.p_suffering, self.warm_start, k));
             let base = h.log_base;
             self.health.push(self.health_sum.push(&self.p_complete, k, |p| health::entropy_term(p, base)));
             self.window_mean_p.push(self.mean_sum.push(&self.p_complete, k, |v| v).map(|s| s / w));
         }
         let old_n = self.end.ticks;
-        let end = self.end_search.scan(ticks, profile.task.goal_tolerance, self.open_end);
+        let end = self.end_search.scan(ticks, EndRule::of(&profile), self.open_end);
         let end_moved = end != self.end;
         self.end = end;
         let new_n = end.ticks;
@@ -491,9 +502,13 @@ impl Analysis {
             })
             .collect();
         let warm_up_ticks = self.health().iter().position(Option::is_some).unwrap_or(self.len());
+        let undefined_after_warm_up =
+            self.health().iter().skip(warm_up_ticks).filter(|h| h.is_none()).count();
         Summary {
             ticks: self.len(),
             warm_up_ticks,
+            undefined_after_warm_up,
+            aborted_s: self.end.aborted_s,
             duration_s: self.len().saturating_sub(1) as f64 * self.ticks.dt_s,
             reached_goal: self.end.reached,
             t_comp_s: self.end.t_comp_s,
@@ -569,9 +584,14 @@ impl SeriesKey {
 pub struct Summary {
     /// Ticks analysed.
     pub ticks: usize,
-    /// Ticks before the first defined health: until every observed vital has a P over a whole
-    /// window, the health is left undefined rather than taken over fewer vitals.
+    /// Ticks before the first defined health: the warm-up, until every heard vital has a P
+    /// ([`health::ends_warm_up`]) and the window is full of such ticks.
     pub warm_up_ticks: usize,
+    /// Ticks after the warm-up whose health is undefined: a window holding a tick where no
+    /// vital had a P (every input missing or silent at once).
+    pub undefined_after_warm_up: usize,
+    /// When `task.abort_after_s` ended the trial, seconds from t_s.
+    pub aborted_s: Option<f64>,
     /// From t_s to the last tick analysed, seconds.
     pub duration_s: f64,
     /// Whether the last goal was reached within the tolerance.
@@ -593,20 +613,37 @@ pub struct Summary {
 }
 
 /// The search for T_comp as ticks are appended: the last goal's log time it is for, the next
-/// tick to look at, and the tick found.
+/// tick to look at, and the tick found; and, with `task.abort_after_s`, the search for the
+/// tick at which the trial is aborted.
 #[derive(Debug, Clone, Default)]
 struct EndSearch {
     goal_ns: Option<u64>,
     cursor: usize,
     found: Option<usize>,
+    abort_cursor: usize,
+    aborted: Option<usize>,
+}
+
+/// What ends the task under a profile: the goal tolerance and the optional abort rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct EndRule {
+    tolerance_m: f64,
+    abort_after_s: Option<f64>,
+}
+
+impl EndRule {
+    fn of(profile: &Profile) -> Self {
+        Self { tolerance_m: profile.task.goal_tolerance, abort_after_s: profile.task.abort_after_s }
+    }
 }
 
 impl EndSearch {
-    /// [`end_of_task`] from where the search stopped: the first tick at or after the last goal
-    /// message with the fused position within `tolerance_m` of the goal, looked for among the
-    /// ticks not yet looked at, and again from the new goal's time when a goal came. With
+    /// Where the task ends, from where the search stopped: the first tick at or after the last
+    /// goal message with the fused position within the tolerance of the goal (T_comp), looked
+    /// for among the ticks not yet looked at, and again from the new goal's time when a goal
+    /// came; unless the trial was aborted before it (§V: stuck for `abort_after_s`). With
     /// `open_end` the analysis goes on to the last tick.
-    fn scan(&mut self, ticks: &Ticks, tolerance_m: f64, open_end: bool) -> End {
+    fn scan(&mut self, ticks: &Ticks, rule: EndRule, open_end: bool) -> End {
         if ticks.last_goal_ns != self.goal_ns || self.cursor > ticks.len() {
             let from_ns = ticks.last_goal_ns.unwrap_or(0);
             self.goal_ns = ticks.last_goal_ns;
@@ -621,39 +658,42 @@ impl EndSearch {
         }
         if self.found.is_none() {
             self.found = (self.cursor..ticks.len()).find(|&k| {
-                matches!((ticks.ekf[k], ticks.goal[k]), (Some(p), Some([gx, gy])) if p.distance_to(gx, gy) <= tolerance_m)
+                matches!((ticks.ekf[k], ticks.goal[k]), (Some(p), Some([gx, gy])) if p.distance_to(gx, gy) <= rule.tolerance_m)
             });
             self.cursor = ticks.len();
         }
-        match self.found {
-            Some(k) => End {
+        if let Some(after_s) = rule.abort_after_s
+            && self.aborted.is_none()
+        {
+            let span = ((after_s / ticks.dt_s).ceil() as usize).max(1);
+            self.aborted =
+                (self.abort_cursor..ticks.len()).find(|&k| stuck(ticks, k, span, rule.tolerance_m));
+            self.abort_cursor = ticks.len();
+        }
+        match (self.found, self.aborted) {
+            (Some(k), aborted) if aborted.is_none_or(|a| k <= a) => End {
                 ticks: if open_end { ticks.len() } else { k + 1 },
                 reached: true,
                 t_comp_s: Some(ticks.time_s(k)),
+                aborted_s: None,
             },
-            None => End { ticks: ticks.len(), reached: false, t_comp_s: None },
+            (_, Some(a)) => End {
+                ticks: if open_end { ticks.len() } else { a + 1 },
+                reached: false,
+                t_comp_s: None,
+                aborted_s: Some(ticks.time_s(a)),
+            },
+            _ => End { ticks: ticks.len(), reached: false, t_comp_s: None, aborted_s: None },
         }
     }
 }
 
-/// Where the task ends: the first tick at or after the last goal message with the fused
-/// position within `tolerance_m` of the goal; else the last tick.
-pub fn end_of_task(ticks: &Ticks, tolerance_m: f64) -> End {
-    let from_ns = ticks.last_goal_ns.unwrap_or(0);
-    let has_goal = ticks.goal.iter().any(Option::is_some);
-    if has_goal {
-        for k in 0..ticks.len() {
-            if ticks.time_ns(k) < from_ns {
-                continue;
-            }
-            if let (Some(p), Some([gx, gy])) = (ticks.ekf[k], ticks.goal[k])
-                && p.distance_to(gx, gy) <= tolerance_m
-            {
-                return End { ticks: k + 1, reached: true, t_comp_s: Some(ticks.time_s(k)) };
-            }
-        }
-    }
-    End { ticks: ticks.len(), reached: false, t_comp_s: None }
+/// Whether the fused position has stayed within `tolerance_m` of where it was `span` ticks
+/// before tick `k`, on every tick between: the robot stuck (§V's abort rule).
+fn stuck(ticks: &Ticks, k: usize, span: usize, tolerance_m: f64) -> bool {
+    let Some(first) = k.checked_sub(span) else { return false };
+    let Some(origin) = ticks.ekf[first] else { return false };
+    (first..=k).all(|i| ticks.ekf[i].is_some_and(|p| p.distance_to(origin.x, origin.y) <= tolerance_m))
 }
 
 /// Why [`analyse_file`] gave no analysis: the recording could not be opened, or opened but
@@ -720,4 +760,22 @@ fn members<'a>(
         .filter(|(i, v)| profile.enabled(v.id()) && observability[*i] == Observability::Observed)
         .map(|(i, v)| (v.id(), profile.weight(v.id()), vitals[i].series.p.as_slice()))
         .collect()
+}
+
+/// The first tick from `from` on that ends the health's warm-up ([`health::ends_warm_up`]):
+/// every member vital whose inputs are all heard by then has a P.
+fn find_warm_start(
+    ticks: &Ticks,
+    members: &[(&'static str, f64, &[Option<f64>])],
+    from: usize,
+) -> Option<usize> {
+    let vitals: Vec<Option<&dyn Vital>> = members.iter().map(|(id, _, _)| crate::vitals::by_id(id)).collect();
+    (from..ticks.len()).find(|&k| {
+        let heard: Vec<(&[Option<f64>], bool)> = members
+            .iter()
+            .zip(&vitals)
+            .map(|((_, _, p), v)| (*p, v.is_some_and(|v| v.inputs().iter().all(|i| ticks.heard(*i, k)))))
+            .collect();
+        health::ends_warm_up(&heard, k)
+    })
 }

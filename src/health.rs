@@ -116,18 +116,27 @@ impl WindowSum {
     }
 }
 
-/// P(suffering) where every vital observed in the recording has a P at the tick, else `None`:
-/// what the health is taken over. A tick where one vital has no P yet (goal progress waits for
-/// its lag and filter) combines fewer vitals and reads another scale, so a health window that
-/// holds such a tick is left undefined rather than biased (the warm-up of each run).
-pub fn complete_p(p_suffering: &[Option<f64>], members: &[&[Option<f64>]]) -> Vec<Option<f64>> {
-    (0..p_suffering.len()).map(|k| complete_p_at(p_suffering, members, k)).collect()
+/// The health's warm-up: whether tick `k` ends it. It ends at the first tick at which every
+/// member vital that is *heard* (all its inputs have a value by then) has a P, and one does:
+/// before it, a tick combines fewer vitals than the ones that follow it (goal progress waits
+/// for two ticks of its goal) and reads on another scale, so a health window that holds such
+/// a tick would be biased. A vital whose sensor starts late does not hold the health back; it
+/// joins P(suffering) when it comes, as the paper's V^t, the vitals at time t (§IV eq. (5)).
+/// `members` are the member vitals' P series with whether each is heard at `k`.
+pub fn ends_warm_up(members: &[(&[Option<f64>], bool)], k: usize) -> bool {
+    let has_p = |p: &[Option<f64>]| p.get(k).is_some_and(Option::is_some);
+    members.iter().any(|(p, _)| has_p(p)) && members.iter().all(|(p, heard)| !heard || has_p(p))
 }
 
-/// [`complete_p`] at tick `k` alone.
-pub fn complete_p_at(p_suffering: &[Option<f64>], members: &[&[Option<f64>]], k: usize) -> Option<f64> {
-    let all = !members.is_empty() && members.iter().all(|p| p.get(k).is_some_and(Option::is_some));
-    p_suffering.get(k).copied().flatten().filter(|_| all)
+/// P(suffering) from the end of the warm-up (`warm_start`) on, `None` before: what the health
+/// is taken over.
+pub fn after_warm_up(p_suffering: &[Option<f64>], warm_start: Option<usize>) -> Vec<Option<f64>> {
+    (0..p_suffering.len()).map(|k| after_warm_up_at(p_suffering, warm_start, k)).collect()
+}
+
+/// [`after_warm_up`] at tick `k` alone.
+pub fn after_warm_up_at(p_suffering: &[Option<f64>], warm_start: Option<usize>, k: usize) -> Option<f64> {
+    p_suffering.get(k).copied().flatten().filter(|_| warm_start.is_some_and(|w| k >= w))
 }
 
 /// The mean of `p` over the `window` ticks ending at each tick, defined where all of them are.
@@ -370,11 +379,18 @@ mod tests {
     }
 
     #[test]
-    fn complete_p_is_defined_only_where_every_member_has_a_p() {
-        let p = [Some(0.2), Some(0.3), Some(0.4), None];
+    fn the_warm_up_ends_once_every_heard_member_has_a_p_and_a_late_sensor_does_not_hold_it() {
         let a = [Some(0.1), Some(0.1), Some(0.1), Some(0.1)];
-        let b = [None, Some(0.5), Some(0.7), Some(0.1)];
-        assert_eq!(complete_p(&p, &[&a, &b]), vec![None, Some(0.3), Some(0.4), None]);
-        assert_eq!(complete_p(&p, &[]), vec![None; 4]);
+        let b = [None, None, Some(0.7), Some(0.1)];
+        let late = [None, None, None, Some(0.3)];
+        // b is heard from tick 0 but has no P before tick 2: the warm-up ends at 2.
+        let ends = |k| ends_warm_up(&[(&a, true), (&b, true), (&late, k >= 3)], k);
+        assert_eq!((0..4).map(ends).collect::<Vec<_>>(), [false, false, true, true]);
+        // A member heard with no P keeps it going; no member at all never ends it.
+        assert!(!ends_warm_up(&[(&a, true), (&late, true)], 2));
+        assert!(!ends_warm_up(&[], 0));
+        let p = [Some(0.2), Some(0.3), Some(0.4), None];
+        assert_eq!(after_warm_up(&p, Some(1)), vec![None, Some(0.3), Some(0.4), None]);
+        assert_eq!(after_warm_up(&p, None), vec![None; 4]);
     }
 }

@@ -181,6 +181,20 @@ impl Ticks {
         Input::ALL.into_iter().enumerate().filter(move |(i, _)| mask & (1 << i) != 0).map(|(_, input)| input)
     }
 
+    /// Whether `input` has a value at tick `k`: a held pose, goal or scan, or an IMU sample at
+    /// or before it. What the health's warm-up asks of a vital's inputs ("heard so far").
+    pub fn heard(&self, input: Input, k: usize) -> bool {
+        match input {
+            Input::EkfOdometry => self.ekf.get(k).is_some_and(Option::is_some),
+            Input::RawOdometry => self.raw.get(k).is_some_and(Option::is_some),
+            Input::Goal => self.goal.get(k).is_some_and(Option::is_some),
+            Input::Scan => self.scan.get(k).is_some_and(Option::is_some),
+            Input::Imu => {
+                k < self.len() && self.imu_accel_z.first().is_some_and(|(t, _)| *t <= self.time_ns(k))
+            }
+        }
+    }
+
     /// The status of `input`.
     pub fn status(&self, input: Input) -> &InputStatus {
         self.inputs.iter().find(|(i, _)| *i == input).map(|(_, s)| s).unwrap_or(&InputStatus::NotMapped)

@@ -90,5 +90,37 @@ pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str, cho
         };
         let _ = writeln!(out, "  {:<14} {state}", v.id());
     }
+    write_constants(&mut out, profile);
     out
+}
+
+/// Every constant the profile sets, with its default and where that default comes from (the
+/// paper's section and equation, the authors' code, or this tool), so that a number in a
+/// profile can be traced before it is trusted.
+fn write_constants(out: &mut String, profile: &Profile) {
+    let _ = writeln!(out, "\nconstants (value, default, source of the default)");
+    for spec in crate::profile::SETTINGS {
+        let default = spec.default.map_or("robot's".to_owned(), |d| d.to_string());
+        let _ = writeln!(
+            out,
+            "  {:<42} {:>8} {:>8}  {}",
+            spec.key,
+            (spec.get)(profile),
+            default,
+            spec.source.label()
+        );
+    }
+    for v in registry() {
+        for spec in v.params() {
+            let value = profile.param_value(*v, spec.key);
+            let _ = writeln!(
+                out,
+                "  {:<42} {:>8} {:>8}  {}",
+                format!("vitals.{}.{}", v.id(), spec.key),
+                value,
+                spec.default,
+                spec.source.label()
+            );
+        }
+    }
 }

@@ -272,10 +272,20 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
     }
     let _ = writeln!(
         out,
-        "warm-up     {} ticks ({:.1} s) before every observed vital fills a health window",
+        "warm-up     {} ticks ({:.1} s) before every heard vital has a P over a whole health window",
         s.warm_up_ticks,
         s.warm_up_ticks as f64 * ticks.dt_s
     );
+    if s.undefined_after_warm_up > 0 {
+        let _ = writeln!(
+            out,
+            "            health undefined on {} ticks after it: windows holding a tick where no vital had a P",
+            s.undefined_after_warm_up
+        );
+    }
+    if let Some(a) = s.aborted_s {
+        let _ = writeln!(out, "aborted     at {a:.1} s: stuck for task.abort_after_s (§V)");
+    }
     let h = &analysis.profile().health;
     let rules = match h.alarm_p_above {
         Some(p) => format!("health < {}, or window mean P(suffering) > {p}", h.alarm_below),

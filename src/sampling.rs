@@ -183,6 +183,10 @@ struct Sampler<'p> {
     start_ns: Option<u64>,
     starts_on_goal: bool,
     fixed_goal: Option<[f64; 2]>,
+    /// `task.goal_tolerance`: a goal message within it of the goal held is the same goal (a
+    /// goal re-clicked 1 cm away, or re-sent), which neither restarts T_comp's search nor
+    /// starts a new lag for goal progress.
+    goal_tolerance_m: f64,
     ekf: Option<Pose2>,
     raw: Option<Pose2>,
     goal: Option<[f64; 2]>,
@@ -308,8 +312,12 @@ impl Sampler<'_> {
                     ticks.imu_accel_z.push((t, *accel_z_m_per_s2))
                 }
                 (Input::Goal, Arrived::Decoded(Decoded::Pose(p))) => {
-                    self.goal = Some([p.x, p.y]);
-                    ticks.last_goal_ns = Some(t);
+                    let same =
+                        self.goal.is_some_and(|[gx, gy]| (gx - p.x).hypot(gy - p.y) <= self.goal_tolerance_m);
+                    if !same {
+                        self.goal = Some([p.x, p.y]);
+                        ticks.last_goal_ns = Some(t);
+                    }
                 }
                 (Input::Scan, Arrived::Scan(scan)) => self.pending_scan.hold(scan),
                 _ => {}
@@ -397,6 +405,7 @@ pub fn sample(
             start_ns: None,
             starts_on_goal,
             fixed_goal: profile.goal.map(|g| [g.x, g.y]),
+            goal_tolerance_m: profile.task.goal_tolerance,
             ekf: None,
             raw: None,
             goal: None,
@@ -512,6 +521,7 @@ impl LiveSampler {
             start_ns: None,
             starts_on_goal: goal_mapped,
             fixed_goal: profile.goal.map(|g| [g.x, g.y]),
+            goal_tolerance_m: profile.task.goal_tolerance,
             ekf: None,
             raw: None,
             goal: None,

@@ -94,11 +94,18 @@ impl Default for Sampling {
 pub struct Task {
     /// Planar distance to the last goal at which it counts as reached, metres.
     pub goal_tolerance: f64,
+    /// The paper's end of a failed trial (§V: "if the robot is stuck … for 30 seconds despite
+    /// resetting the goal, the experimental trial is terminated"): the task is aborted at the
+    /// first tick by which the fused position has stayed within `goal_tolerance` of where it
+    /// was this many seconds earlier, short of the goal. `None` (the default): never aborted,
+    /// the analysis runs to the goal or to the end of the recording.
+    #[serde(default)]
+    pub abort_after_s: Option<f64>,
 }
 
 impl Default for Task {
     fn default() -> Self {
-        Self { goal_tolerance: 0.5 }
+        Self { goal_tolerance: 0.5, abort_after_s: None }
     }
 }
 

@@ -37,15 +37,17 @@ fn a_nominal_approach_matches_the_formulas_tick_by_tick() {
     assert_eq!(a.len(), 20);
 
     let gp = a.vital(index("goal_progress"));
-    // s(k) = (d(k) − d(k−3)) / 3 = −0.5 m/s once three ticks exist.
-    assert_eq!(gp.signal[..3], [None, None, None]);
-    for k in 3..a.len() {
+    // s(k) = (d(k) − d(k−L')) / L' with L' = min(3, k): the lag starts no earlier than the
+    // goal (tick 0), so −0.5 m/s from tick 1.
+    assert_eq!(gp.signal[0], None);
+    for k in 1..a.len() {
         assert!((gp.signal[k].unwrap() + 0.5).abs() < 1e-9, "tick {k}: {:?}", gp.signal[k]);
     }
-    // The matched filter needs ten signals: first defined at k = 12, and an ideal approach
-    // normalises to exactly 1.
-    assert_eq!(gp.event[11], None);
-    for k in 12..a.len() {
+    // The matched filter weighs the taps it has: tick 1 has only the newest tap, whose weight
+    // is 0, so its first event is tick 2; an ideal approach normalises to exactly 1 however
+    // many taps there are.
+    assert_eq!(gp.event[..2], [None, None]);
+    for k in 2..a.len() {
         let e = gp.event[k].unwrap();
         assert!((e - 1.0).abs() < 1e-9, "tick {k}: {e}");
         assert!((gp.p[k].unwrap() - logistic(1.0, -6.0, -0.15)).abs() < 1e-12);
@@ -67,7 +69,7 @@ fn a_nominal_approach_matches_the_formulas_tick_by_tick() {
     // No scan topic: laser noise unobserved, and the health uses the other four.
     let laser = a.observability(index("laser_noise"));
     assert!(format!("{laser:?}").contains("/front/scan"), "{laser:?}");
-    for k in 12..a.len() {
+    for k in 2..a.len() {
         let ps: Vec<f64> = ["goal_progress", "jerk", "localisation", "velocity"]
             .iter()
             .map(|id| a.vital(index(id)).p[k].unwrap())
@@ -75,11 +77,16 @@ fn a_nominal_approach_matches_the_formulas_tick_by_tick() {
         let mean = ps.iter().sum::<f64>() / 4.0;
         assert!((a.p_suffering()[k].unwrap() - mean).abs() < 1e-12);
     }
-    // Health: defined only once every observed vital has a P over a whole window of ten ticks
-    // (goal progress has one from tick 12, so from tick 21): this 20-tick approach ends inside
-    // the warm-up, and says so. tests/trust.rs checks the window sum on a longer run.
-    assert!(a.health().iter().all(Option::is_none));
-    assert_eq!(a.summary().warm_up_ticks, a.len());
+    // Health: the warm-up ends at tick 2, where every heard vital has a P; the first window of
+    // ten such ticks ends at tick 11, and from there H(k) = Σ P·log₁₀ P over ticks k−9..k.
+    let s = a.summary();
+    assert_eq!(s.warm_up_ticks, 11);
+    assert!(a.health()[..11].iter().all(Option::is_none));
+    for k in 11..a.len() {
+        let h: f64 = (k - 9..=k).map(|i| a.p_suffering()[i].unwrap()).map(|p| p * p.log10()).sum();
+        assert!((a.health()[k].unwrap() - h).abs() < 1e-12, "tick {k}");
+    }
+    assert_eq!(s.undefined_after_warm_up, 0);
 }
 
 #[test]
@@ -196,9 +203,13 @@ laser_noise.signal,laser_noise.event,laser_noise.p,p_suffering,health,alarm"
     assert_eq!(rows.len(), 20);
     // First tick: nothing but time and the unobserved-empty cells.
     assert!(rows[0].starts_with("0,,,,"), "{}", rows[0]);
-    // The last tick has a P(suffering); its health and alarm cells are empty (the warm-up).
-    assert!(rows[19].ends_with(",,"), "{}", rows[19]);
+    // Before the end of the warm-up (tick 11) the health and alarm cells are empty; the last
+    // tick has a P(suffering) and a health, and no alarm.
+    assert!(rows[10].ends_with(",,"), "{}", rows[10]);
+    assert!(rows[19].ends_with(','), "{}", rows[19]);
     assert!(rows[19].trim_end_matches(',').ends_with(|c: char| c.is_ascii_digit()));
+    let cells: Vec<&str> = rows[19].split(',').collect();
+    assert!(cells[17].parse::<f64>().is_ok_and(|h| h < 0.0), "health: {}", rows[19]);
     assert!(rows[19].contains(",,,"), "laser noise stays empty: {}", rows[19]);
 
     let json_path = dir.path().join("out.json");

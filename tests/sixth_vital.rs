@@ -12,7 +12,7 @@ use robot_vitals::analysis::{Analysis, analyse_file};
 use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::RecordingInfo;
-use robot_vitals::vitals::{self, Context, Curve, ParamKind, ParamSpec, Stage, Vital};
+use robot_vitals::vitals::{self, Context, Curve, ParamKind, ParamSpec, Source, Stage, Vital};
 
 // --- the vital: what docs/vitals.md shows, verbatim ---
 /// Turn rate |Δψ|/Δ of the fused odometry: a robot spinning on the spot.
@@ -23,7 +23,8 @@ const SPIN_PARAMS: &[ParamSpec] = &[
         key: "a",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 5.0,
+        default: 5.0,
+        source: Source::Tool { reason: "a test vital" },
         unit: "s/rad",
         help: "sigmoid steepness",
         min: -100.0,
@@ -33,7 +34,8 @@ const SPIN_PARAMS: &[ParamSpec] = &[
         key: "b",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 1.0,
+        default: 1.0,
+        source: Source::Tool { reason: "a test vital" },
         unit: "rad/s",
         help: "turn rate at which P = 0.5",
         min: -100.0,

@@ -1,6 +1,7 @@
 //! The places where the paper's definitions would mislead a careful user, each on a recording
-//! that shows the old behaviour: goal changes on a patrol, the warm-up of the health, and
-//! saturated suffering that the entropy reads as healthy.
+//! that shows the old behaviour: goal changes on a patrol (and a goal re-clicked in place, and
+//! a robot that really drives away), the warm-up of the health, and saturated suffering that
+//! the entropy reads as healthy.
 
 use std::path::Path;
 
@@ -26,7 +27,7 @@ fn sample(name: &str, profile: &Profile) -> Analysis {
 const GOAL_PROGRESS: usize = 0;
 
 #[test]
-fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm() {
+fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm_and_leave_no_blind_spot() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("patrol.mcap");
     let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
@@ -37,29 +38,125 @@ fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm() {
     let changes: Vec<usize> = (1..a.len()).filter(|k| ticks.goal[*k] != ticks.goal[k - 1]).collect();
     assert!(changes.len() >= 6, "{} goal changes in {} goals", changes.len(), report.goals);
     let gp = a.vital(GOAL_PROGRESS);
-    // Around each change the lag (3 ticks) and the filter (10 signals) span it: unobserved.
+    // The lag starts no earlier than each change and the filter weighs the taps it has, so
+    // the vital is defined on every tick from the second of the run on, turns included.
+    for k in 2..a.len() {
+        assert!(gp.event[k].is_some(), "goal progress undefined at tick {k} (changes at {changes:?})");
+    }
+    // On the change's own tick the lag has nothing to difference; the next tick spans one.
     for &k in &changes {
-        for j in k..(k + 3 + 9).min(a.len()) {
-            assert_eq!(gp.event[j], None, "tick {j}, a goal change at {k}");
-        }
+        assert_eq!(gp.signal[k], None, "tick {k}");
+        assert!(gp.signal[k + 1].is_some(), "tick {}", k + 1);
     }
     let worst = gp.p.iter().flatten().copied().fold(0.0, f64::max);
     assert!(worst <= 0.5, "goal progress P reaches {worst:.3} on a nominal patrol");
     assert!(a.adverse_events().is_empty(), "{:?}", a.adverse_events());
+    // The health, once warm, is defined on every tick to the end.
+    let s = a.summary();
+    assert!(s.warm_up_ticks <= 2 + husky().health.window - 1, "warm-up {}", s.warm_up_ticks);
+    assert_eq!(s.undefined_after_warm_up, 0);
+    assert!(a.health()[s.warm_up_ticks..].iter().all(Option::is_some));
+}
+
+/// A straight drive at 0.5 m/s towards (15, 0), fused and raw odometry at 10 Hz, its goal sent
+/// at t = 0 and, with `reclick`, sent again `reclick` metres off at t = 10 s.
+fn straight_drive(path: &Path, reclick: Option<f64>) {
+    use robot_vitals::recording::{Encoding, RosType};
+    use robot_vitals::testkit::messages::{self as build, Cdr, Wire};
+    let t0 = 1_000_000_000_000u64;
+    let mut messages = vec![Cdr::message(
+        "/move_base/current_goal",
+        RosType::PoseStamped,
+        t0,
+        &build::pose_stamped(Cdr::header(t0, 0), 15.0, 0.0, 0.0),
+    )];
+    for i in 0..=300u64 {
+        let t = t0 + i * 100_000_000;
+        let x = (0.05 * i as f64).min(15.0);
+        for topic in ["/odometry/filtered", "/husky_velocity_controller/odom"] {
+            messages.push(Cdr::message(
+                topic,
+                RosType::Odometry,
+                t,
+                &build::odometry(Cdr::header(t, 0), x, 0.0, 0.0),
+            ));
+        }
+        if i == 100
+            && let Some(off) = reclick
+        {
+            let pose = build::pose_stamped(Cdr::header(t, 0), 15.0 + off, 0.0, 0.0);
+            messages.push(Cdr::message("/move_base/current_goal", RosType::PoseStamped, t, &pose));
+        }
+    }
+    robot_vitals::testkit::mcap::write_file(
+        path,
+        mcap::WriteOptions::new(),
+        Encoding::Cdr,
+        robot_vitals::testkit::Schema::Real,
+        &messages,
+    )
+    .unwrap();
 }
 
 #[test]
-fn the_health_waits_until_every_observed_vital_fills_its_window() {
+fn a_goal_re_clicked_within_the_tolerance_is_the_same_goal() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |reclick: Option<f64>| {
+        let path = dir.path().join(format!("drive_{reclick:?}.mcap"));
+        straight_drive(&path, reclick);
+        let (_, a) = analyse_file(&path, &husky(), &mut |_| {}).unwrap();
+        let mut out = Vec::new();
+        robot_vitals::report::write_csv(&a, &mut out).unwrap();
+        (String::from_utf8(out).unwrap(), a.summary())
+    };
+    let (once, s_once) = csv(None);
+    let (reclicked, s_reclicked) = csv(Some(0.01));
+    assert!(s_once.reached_goal && s_once.t_comp_s.is_some());
+    assert_eq!(reclicked, once, "a goal re-clicked 1 cm away changed the analysis");
+    assert_eq!(s_reclicked, s_once);
+    // A goal moved by more than the tolerance is a new goal: T_comp is measured to it.
+    let (_, s_moved) = csv(Some(2.0));
+    assert_ne!(s_moved.t_comp_s, s_once.t_comp_s);
+}
+
+#[test]
+fn a_robot_driving_away_from_its_goal_still_raises_goal_progress() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |scenario: Scenario, name: &str| {
+        let path = dir.path().join(name);
+        let config = SimConfig::for_scenario(scenario);
+        sim::simulate(&config, &path).expect("simulate");
+        analyse_file(&path, &husky(), &mut |_| {}).unwrap().1
+    };
+    let away = run(Scenario::of(&[Condition::AwayFromGoal]), "away.mcap");
+    let window = SimConfig::default().away_window;
+    let p_in = |a: &Analysis, from_s: f64, to_s: f64| {
+        let gp = a.vital(GOAL_PROGRESS);
+        (0..a.len())
+            .filter(|k| (from_s..to_s).contains(&a.ticks().time_s(*k)))
+            .filter_map(|k| gp.p[k])
+            .fold(0.0, f64::max)
+    };
+    let during = p_in(&away, window.start_s, window.end_s + 3.0);
+    assert!(during > 0.9, "goal progress P {during:.3} while the robot drives away");
+    let nominal = run(Scenario::nominal(), "nominal.mcap");
+    let clean = p_in(&nominal, 0.0, f64::INFINITY);
+    assert!(clean <= 0.5, "goal progress P {clean:.3} on a clean run");
+}
+
+#[test]
+fn the_health_waits_until_every_heard_vital_has_a_p_then_covers_the_run() {
     let profile = husky();
     let a = sample("nominal.mcap", &profile);
-    // Goal progress is the last to start: its lag (3) and filter (10 signals) make its first
-    // event tick 12; the health needs W = 10 ticks of every vital after that: tick 21.
+    // Goal progress is the last to start: a lag of one tick at tick 1, its first filter tap
+    // with a weight at tick 2; the health needs W = 10 ticks from there: tick 11.
     let first_event = a.vital(GOAL_PROGRESS).event.iter().position(Option::is_some).unwrap();
-    assert_eq!(first_event, 12);
+    assert_eq!(first_event, 2);
     let s = a.summary();
     assert_eq!(s.warm_up_ticks, first_event + profile.health.window - 1);
     assert!(a.health()[..s.warm_up_ticks].iter().all(Option::is_none));
-    assert!(a.health()[s.warm_up_ticks].is_some());
+    assert!(a.health()[s.warm_up_ticks..].iter().all(Option::is_some));
+    assert_eq!(s.undefined_after_warm_up, 0);
     // Every tick of the first defined window has a P from every observed vital.
     for k in s.warm_up_ticks + 1 - profile.health.window..=s.warm_up_ticks {
         for i in 0..robot_vitals::vitals::registry().len() {
@@ -68,7 +165,7 @@ fn the_health_waits_until_every_observed_vital_fills_its_window() {
             }
         }
     }
-    // The average is over defined ticks only, so the warm-up no longer biases it.
+    // The average is over defined ticks only, so the warm-up does not bias it.
     let defined: Vec<f64> = a.health().iter().flatten().copied().collect();
     let mean = defined.iter().sum::<f64>() / defined.len() as f64;
     assert!((s.average_health.unwrap() - mean).abs() < 1e-12);

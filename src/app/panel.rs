@@ -73,9 +73,8 @@ fn setting_widget(ui: &mut egui::Ui, profile: &mut Profile, spec: &SettingSpec) 
         let mut drag = egui::DragValue::new(&mut value).speed(spec.step).range(spec.panel_min()..=spec.max);
         drag = if spec.kind == ParamKind::Integer { drag.fixed_decimals(0) } else { drag.max_decimals(4) };
         let r = ui.add(drag).labelled_by(label.id);
-        if let Some(paper) = spec.paper {
-            r.on_hover_text(format!("paper: {paper}"));
-        }
+        let default = spec.default.map(|d| format!("default {d} · ")).unwrap_or_default();
+        r.on_hover_text(format!("{default}{}", spec.source.label()));
     });
     let changed = value != (spec.get)(profile);
     if changed {
@@ -390,7 +389,11 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
         ui.add_enabled(on, egui::DragValue::new(&mut limit).speed(0.01).range(0.0..=1.0).max_decimals(3));
         h.alarm_p_above = on.then_some(limit);
     });
-    if ui.small_button("paper values").clicked() {
+    if ui
+        .small_button("defaults")
+        .on_hover_text("every health setting at its default (each shows its source)")
+        .clicked()
+    {
         tuner.profile.health = Default::default();
     }
     if tuner.profile.health != before {
@@ -447,7 +450,7 @@ fn vital_section(
         });
         egui::Grid::new(("params", id)).num_columns(3).show(ui, |ui| {
             for spec in vital.params() {
-                let current = settings.params.get(spec.key).copied().map_or(spec.paper, ParamValue::as_f64);
+                let current = settings.params.get(spec.key).copied().map_or(spec.default, ParamValue::as_f64);
                 let label = ui.label(format!("{id} {}", spec.key)).on_hover_text(spec.help);
                 let mut value = current;
                 let response = match spec.kind {
@@ -464,7 +467,7 @@ fn vital_section(
                             .fixed_decimals(0),
                     ),
                     ParamKind::Real => {
-                        let speed = (spec.paper.abs() * 0.01).max(0.001);
+                        let speed = (spec.default.abs() * 0.01).max(0.001);
                         ui.add(
                             egui::DragValue::new(&mut value)
                                 .speed(speed)
@@ -475,7 +478,8 @@ fn vital_section(
                 };
                 response.labelled_by(label.id);
                 let unit = if spec.unit.is_empty() { String::new() } else { format!("{} · ", spec.unit) };
-                ui.weak(format!("{unit}paper {}", spec.paper));
+                ui.weak(format!("{unit}default {} ({})", spec.default, spec.source.short()))
+                    .on_hover_text(spec.source.label());
                 ui.end_row();
                 if value != current {
                     let value = if spec.kind == ParamKind::Flag {
@@ -488,7 +492,8 @@ fn vital_section(
             }
         });
         let changed = *settings != before;
-        if ui.small_button("paper values").clicked() {
+        if ui.small_button("defaults").on_hover_text("every constant of this vital at its default").clicked()
+        {
             tuner.reset_section(id);
             actions.push(Action::Changed);
         }

@@ -157,7 +157,7 @@ fn search(
                 // Steps of ×¼ … ×4, and the paper's value: a factor never changes a sign, so a
                 // 0.5 point put on the wrong side of zero could not come back without it.
                 let steps = [0.25, 0.5, 0.75, 0.9, 1.1, 1.25, 1.5, 2.0, 4.0].map(|f| current * f);
-                for target in steps.into_iter().chain([spec.paper]) {
+                for target in steps.into_iter().chain([spec.default]) {
                     let value = round4(clamp_to_spec(vital, spec.key, target), Round::Nearest);
                     if value == current || !value.is_finite() {
                         continue;

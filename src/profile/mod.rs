@@ -3,7 +3,7 @@
 //!
 //! A profile is refused, with its file, the key path and the reason, when it has a key this tool
 //! does not know or a value that cannot be right (non-finite, a zero rate, a negative window, a
-//! parameter outside its range). Parameters a profile leaves out take the paper's values.
+//! parameter outside its range). Parameters a profile leaves out take their defaults (each with its source: the paper, the authors' code or this tool).
 //! Two profiles are built in: `husky` (the paper's Clearpath Husky) and `turtlebot` (a
 //! TurtleBot3 Burger on nav2).
 
@@ -28,8 +28,9 @@ fn write_settings(out: &mut String, profile: &Profile, prefix: &str) {
     for spec in SETTINGS.iter().filter(|s| s.key.starts_with(prefix)) {
         let name = &spec.key[prefix.len()..];
         let unit = if spec.unit.is_empty() { String::new() } else { format!("{}; ", spec.unit) };
-        let paper = spec.paper.map(|p| format!("paper: {p}; ")).unwrap_or_default();
-        let _ = writeln!(out, "  {name}: {}  # {unit}{paper}{}", (spec.get)(profile), spec.help);
+        let default = spec.default.map(|d| format!("default {d}, ")).unwrap_or_default();
+        let source = spec.source.short();
+        let _ = writeln!(out, "  {name}: {}  # {unit}{default}{source}; {}", (spec.get)(profile), spec.help);
     }
 }
 
@@ -172,6 +173,11 @@ impl Profile {
                 format!("must be a probability in [0, 1] or null, not {p}"),
             );
         }
+        if let Some(s) = self.task.abort_after_s
+            && !(s.is_finite() && s > 0.0 && s <= 86_400.0)
+        {
+            return invalid("task.abort_after_s", format!("must be in (0, 86400] s or null, not {s}"));
+        }
         if self.health.log_base == 1.0 {
             return invalid("health.log_base", "a logarithm cannot have base 1".into());
         }
@@ -230,7 +236,7 @@ impl Profile {
         Context::new(vital, self.vitals.get(vital.id()), &self.robot, dt_s)
     }
 
-    /// The value of `key` of `vital`, or the paper's when the profile does not set it (NaN for
+    /// The value of `key` of `vital`, or its default when the profile does not set it (NaN for
     /// a key the vital does not have).
     pub fn param_value(&self, vital: &dyn Vital, key: &str) -> f64 {
         self.context(vital, 1.0).param(key)
@@ -274,7 +280,7 @@ impl Profile {
         self.vitals.get(id).map_or(1.0, |s| s.weight)
     }
 
-    /// The same profile with every vital's parameter written out (paper values where it had
+    /// The same profile with every vital's parameter written out (defaults where it had
     /// none), in registry order: what is saved.
     pub fn complete(&self) -> Self {
         let mut out = self.clone();
@@ -284,8 +290,8 @@ impl Profile {
             let mut params = IndexMap::new();
             for spec in vital.params() {
                 let value = settings.params.get(spec.key).copied().unwrap_or(match spec.kind {
-                    ParamKind::Flag => ParamValue::Flag(spec.paper != 0.0),
-                    _ => ParamValue::Number(spec.paper),
+                    ParamKind::Flag => ParamValue::Flag(spec.default != 0.0),
+                    _ => ParamValue::Number(spec.default),
                 });
                 params.insert(spec.key.to_owned(), value);
             }
@@ -297,7 +303,7 @@ impl Profile {
     }
 
     /// The profile as commented YAML: each vital parameter with its unit, meaning and the
-    /// paper's value, so that a saved profile documents itself. `header` lines go on top.
+    /// default and its source, so that a saved profile documents itself. `header` lines go on top.
     pub fn to_yaml(&self, header: &[String]) -> String {
         self.to_yaml_with_notes(header, &[])
     }
@@ -359,6 +365,11 @@ impl Profile {
         write_settings(&mut out, &full, "sampling.");
         let _ = writeln!(out, "task:");
         write_settings(&mut out, &full, "task.");
+        let abort = full.task.abort_after_s.map_or("null".to_owned(), |s| s.to_string());
+        let _ = writeln!(
+            out,
+            "  abort_after_s: {abort}  # s; default null, paper §V (30 s); the trial ends, not reached, once the robot has stayed within goal_tolerance this long (null: off)"
+        );
         let _ = writeln!(out, "vitals:");
         for (id, s) in &full.vitals {
             let Some(vital) = vitals::by_id(id) else { continue };
@@ -371,12 +382,17 @@ impl Profile {
                     Some(ParamValue::Number(x)) => format!("{x}"),
                     None => continue,
                 };
-                let paper = match spec.kind {
-                    ParamKind::Flag => (spec.paper != 0.0).to_string(),
-                    _ => format!("{}", spec.paper),
+                let default = match spec.kind {
+                    ParamKind::Flag => (spec.default != 0.0).to_string(),
+                    _ => format!("{}", spec.default),
                 };
                 let unit = if spec.unit.is_empty() { String::new() } else { format!("{}; ", spec.unit) };
-                let _ = writeln!(out, "    {}: {value}  # {unit}paper: {paper}; {}", spec.key, spec.help);
+                let source = spec.source.short();
+                let _ = writeln!(
+                    out,
+                    "    {}: {value}  # {unit}default {default}, {source}; {}",
+                    spec.key, spec.help
+                );
             }
         }
         let _ = writeln!(out, "health:");

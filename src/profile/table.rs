@@ -1,5 +1,5 @@
 //! The non-vital numeric settings (robot, sampling, task, health) as one table: each with its
-//! key, unit, paper value, allowed range and help. Validation, the comments of a written
+//! key, unit, default and its source, allowed range and help. Validation, the comments of a written
 //! profile and the tuning panel's widgets all read it, so their limits cannot disagree.
 //!
 //! The vitals' own constants have the same kind of table, one per vital
@@ -7,7 +7,7 @@
 //! optional fixed goal, being a position, are checked where they are parsed.
 
 use super::Profile;
-use crate::vitals::ParamKind;
+use crate::vitals::{ParamKind, Source};
 
 /// One numeric setting of a profile outside the vitals.
 #[derive(Clone, Copy)]
@@ -18,8 +18,11 @@ pub struct SettingSpec {
     pub kind: ParamKind,
     /// Unit, for display (`m/s`, `Hz`, or empty).
     pub unit: &'static str,
-    /// The paper's value, where the paper gives one.
-    pub paper: Option<f64>,
+    /// The value a profile starts from, where there is one for every robot (`None`: the
+    /// robot's own, which its profile gives with its source).
+    pub default: Option<f64>,
+    /// Where [`default`](SettingSpec::default) comes from.
+    pub source: Source,
     /// What it means, with the paper's section where it has one.
     pub help: &'static str,
     /// Smallest allowed value.
@@ -66,7 +69,10 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "robot.nominal_speed",
         kind: ParamKind::Real,
         unit: "m/s",
-        paper: None,
+        default: None,
+        source: Source::Tool {
+            reason: "robot-specific: the navigation stack's cruise speed (its profile says which)",
+        },
         help: "speed of an unhindered approach: the goal progress vital's ideal",
         min: 0.0,
         min_exclusive: true,
@@ -79,7 +85,10 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "robot.max_speed",
         kind: ParamKind::Real,
         unit: "m/s",
-        paper: None,
+        default: None,
+        source: Source::Tool {
+            reason: "robot-specific: the datasheet's top speed (its profile says which); §III-D gives 1.0 m/s for the Husky",
+        },
         help: "never reached on its own: faster is a runaway (the velocity vital)",
         min: 0.0,
         min_exclusive: true,
@@ -92,7 +101,8 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "sampling.rate_hz",
         kind: ParamKind::Real,
         unit: "Hz",
-        paper: Some(1.0),
+        default: Some(1.0),
+        source: Source::Paper { section: "§III-B", equation: None },
         help: "ticks per second; the vitals are defined on a slow grid (§III)",
         min: 0.0,
         min_exclusive: true,
@@ -105,7 +115,10 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "task.goal_tolerance",
         kind: ParamKind::Real,
         unit: "m",
-        paper: None,
+        default: None,
+        source: Source::Tool {
+            reason: "robot-specific: the planner's goal tolerance; the paper does not say when T_comp ends",
+        },
         help: "planar distance to the last goal at which the task counts as done (T_comp)",
         min: 0.0,
         min_exclusive: false,
@@ -118,7 +131,8 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "health.window",
         kind: ParamKind::Integer,
         unit: "ticks",
-        paper: Some(10.0),
+        default: Some(10.0),
+        source: Source::AuthorsCode { file: "DataAnalysis/RV_SimExp.ipynb (`rolling(10)`)" },
         help: "W, ticks in the entropy window (§IV; 10 in the authors' notebooks)",
         min: 1.0,
         min_exclusive: false,
@@ -131,7 +145,8 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "health.log_base",
         kind: ParamKind::Real,
         unit: "",
-        paper: Some(10.0),
+        default: Some(10.0),
+        source: Source::AuthorsCode { file: "DataAnalysis/RV_SimExp.ipynb (`log10`)" },
         help: "base of the entropy's logarithm (10 in the authors' notebooks); not 1",
         min: 0.0,
         min_exclusive: true,
@@ -144,7 +159,8 @@ pub static SETTINGS: &[SettingSpec] = &[
         key: "health.alarm_below",
         kind: ParamKind::Real,
         unit: "",
-        paper: Some(-1.4),
+        default: Some(-1.4),
+        source: Source::Paper { section: "§VI", equation: None },
         help: "an adverse event is a run of ticks with health below this (§VI: −1.4)",
         min: -1000.0,
         min_exclusive: false,

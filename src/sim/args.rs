@@ -40,6 +40,10 @@ pub struct SimulateArgs {
     /// stuck: when the robot is held still, START:END in seconds [default: 10:25].
     #[arg(long)]
     pub stuck_window: Option<Window>,
+    /// away-from-goal: when the robot drives away from its goal, START:END in seconds
+    /// [default: 10:20].
+    #[arg(long)]
+    pub away_window: Option<Window>,
     /// The robot's cruising speed, m/s [default: 0.5, the Husky's].
     #[arg(long)]
     pub speed: Option<f64>,
@@ -79,6 +83,7 @@ impl SimulateArgs {
             slip: self.slip.unwrap_or(d.slip),
             slip_window: self.slip_window.unwrap_or(d.slip_window),
             stuck_window: self.stuck_window.unwrap_or(d.stuck_window),
+            away_window: self.away_window.unwrap_or(d.away_window),
             speed_m_per_s: self.speed.unwrap_or(d.speed_m_per_s),
             range_noise_m: self.range_noise.unwrap_or(d.range_noise_m),
             floor_jolt_m_per_s2: self.floor_jolt.unwrap_or(d.floor_jolt_m_per_s2),

@@ -20,12 +20,19 @@ pub struct Level {
 }
 
 /// The degradation an experiment varies: the first of uneven terrain, laser noise, high
-/// friction and stuck in the scenario; uneven terrain (the paper's Exp II) when it has none.
+/// friction, stuck and away-from-goal in the scenario; uneven terrain (the paper's Exp II)
+/// when it has none.
 pub fn varied_condition(scenario: &Scenario) -> Condition {
-    [Condition::UnevenTerrain, Condition::LaserNoise, Condition::HighFriction, Condition::Stuck]
-        .into_iter()
-        .find(|c| scenario.has(*c))
-        .unwrap_or(Condition::UnevenTerrain)
+    [
+        Condition::UnevenTerrain,
+        Condition::LaserNoise,
+        Condition::HighFriction,
+        Condition::Stuck,
+        Condition::AwayFromGoal,
+    ]
+    .into_iter()
+    .find(|c| scenario.has(*c))
+    .unwrap_or(Condition::UnevenTerrain)
 }
 
 /// The levels of an experiment on `base`: four intensities of [`varied_condition`], the first
@@ -51,6 +58,15 @@ pub fn levels(base: &SimConfig) -> Vec<Level> {
                 Level {
                     name: format!("stuck_{d:.0}s"),
                     config: with(&|c| c.stuck_window = Window::new(start, start + d)),
+                }
+            })
+            .to_vec(),
+        Condition::AwayFromGoal => [0.0, 5.0, 10.0, 15.0]
+            .map(|d| {
+                let start = base.away_window.start_s;
+                Level {
+                    name: format!("away_{d:.0}s"),
+                    config: with(&|c| c.away_window = Window::new(start, start + d)),
                 }
             })
             .to_vec(),

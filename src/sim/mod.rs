@@ -76,6 +76,10 @@ pub const MAX_DURATION_S: f64 = 86_400.0;
 pub const GOAL_TOLERANCE_M: f64 = 0.5;
 /// On a rough patch the planner slows the robot to this fraction of its speed.
 pub const ROUGH_SPEED_FACTOR: f64 = 0.5;
+
+/// `away-from-goal`: how far behind the robot (seen from the goal) the point it drives to
+/// lies, metres; further than it can reach in the window, so that it drives away throughout.
+const DETOUR_M: f64 = 20.0;
 /// Jolts on a rough patch: the z acceleration is offset by a draw of this σ, m/s², held for a
 /// random 0.3–1.0 s (wheels climbing and dropping off bumps, the body pitching), with vibration
 /// of [`ROUGH_VIBRATION_M_PER_S2`] on top.
@@ -116,6 +120,8 @@ pub struct SimConfig {
     pub slip_window: Window,
     /// `stuck`: when the robot is held still.
     pub stuck_window: Window,
+    /// `away-from-goal`: when the robot drives away from its goal.
+    pub away_window: Window,
     /// The robot's cruising speed on an open floor, m/s (the Husky's
     /// [`robot::NOMINAL_SPEED_M_PER_S`]): another robot drives slower or faster.
     pub speed_m_per_s: f64,
@@ -140,6 +146,7 @@ impl Default for SimConfig {
             slip: 0.5,
             slip_window: Window::new(10.0, 25.0),
             stuck_window: Window::new(10.0, 25.0),
+            away_window: Window::new(10.0, 20.0),
             speed_m_per_s: robot::NOMINAL_SPEED_M_PER_S,
             range_noise_m: sensors::RANGE_NOISE_M,
             floor_jolt_m_per_s2: 0.0,
@@ -179,9 +186,12 @@ impl SimConfig {
         if !(self.floor_jolt_m_per_s2.is_finite() && (0.0..=20.0).contains(&self.floor_jolt_m_per_s2)) {
             return bad(format!("floor jolt {} m/s²: expected 0–20 m/s²", self.floor_jolt_m_per_s2));
         }
-        for (name, w) in
-            [("noise", self.noise_window), ("slip", self.slip_window), ("stuck", self.stuck_window)]
-        {
+        for (name, w) in [
+            ("noise", self.noise_window),
+            ("slip", self.slip_window),
+            ("stuck", self.stuck_window),
+            ("away", self.away_window),
+        ] {
             if !(w.start_s.is_finite() && w.end_s.is_finite() && 0.0 <= w.start_s && w.start_s <= w.end_s) {
                 return bad(format!("{name} window {w}: expected 0 ≤ start ≤ end"));
             }
@@ -392,6 +402,12 @@ fn window_episodes(config: &SimConfig, duration_s: f64) -> Vec<Episode> {
         Condition::Stuck,
         "held still: wheels blocked, no motion".into(),
     );
+    push(
+        s.has(Condition::AwayFromGoal),
+        config.away_window,
+        Condition::AwayFromGoal,
+        "drives away from its goal, then turns back".into(),
+    );
     out
 }
 
@@ -427,6 +443,7 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
     let mut goal_reached_s = None;
     let mut arrived_s: Option<f64> = None;
     let mut rough_since: Option<f64> = None;
+    let mut detour_m: Option<[f64; 2]> = None;
     let mut episodes = Vec::new();
     let start_ns = START_TIME_S * 1_000_000_000;
     let mut last_s = 0.0;
@@ -521,8 +538,19 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
         }
 
         let terrain_factor = if rough { ROUGH_SPEED_FACTOR } else { 1.0 };
+        let away = scenario.has(Condition::AwayFromGoal) && config.away_window.contains(t_s);
         let command = if t_s < planned_s {
             robot::Command::default()
+        } else if away {
+            // A point far behind the robot as seen from the goal, fixed when the window opens.
+            let here = [robot.truth.x, robot.truth.y];
+            let detour = *detour_m.get_or_insert_with(|| {
+                let (dx, dy) = (here[0] - control.goal_m[0], here[1] - control.goal_m[1]);
+                let n = dx.hypot(dy).max(1e-9);
+                [here[0] + DETOUR_M * dx / n, here[1] + DETOUR_M * dy / n]
+            });
+            Controller { from_m: here, goal_m: detour, speed_m_per_s: speed }
+                .command(&robot.truth, clearance_factor * terrain_factor)
         } else {
             control.command(&robot.truth, clearance_factor * terrain_factor)
         };

@@ -16,14 +16,23 @@ pub enum Condition {
     HighFriction,
     /// The robot is held still during a window, then goes on.
     Stuck,
+    /// During a window the robot drives away from its goal (a planner's wrong turn, a detour
+    /// round an obstacle that is not there), then turns back to it.
+    AwayFromGoal,
     /// Back and forth between start and goal, a new goal message at each turn, for `duration`.
     Patrol,
 }
 
 impl Condition {
     /// Every condition, in the order they are named.
-    pub const ALL: [Condition; 5] =
-        [Self::LaserNoise, Self::UnevenTerrain, Self::HighFriction, Self::Stuck, Self::Patrol];
+    pub const ALL: [Condition; 6] = [
+        Self::LaserNoise,
+        Self::UnevenTerrain,
+        Self::HighFriction,
+        Self::Stuck,
+        Self::AwayFromGoal,
+        Self::Patrol,
+    ];
 
     /// The name on the command line.
     pub fn name(self) -> &'static str {
@@ -32,6 +41,7 @@ impl Condition {
             Self::UnevenTerrain => "uneven-terrain",
             Self::HighFriction => "high-friction",
             Self::Stuck => "stuck",
+            Self::AwayFromGoal => "away-from-goal",
             Self::Patrol => "patrol",
         }
     }
@@ -91,7 +101,7 @@ impl fmt::Display for Scenario {
 /// Why a scenario name was not understood.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown scenario `{0}` (nominal, laser-noise, uneven-terrain, high-friction, stuck, patrol, or a comma-separated combination)"
+    "unknown scenario `{0}` (nominal, laser-noise, uneven-terrain, high-friction, stuck, away-from-goal, patrol, or a comma-separated combination)"
 )]
 pub struct UnknownScenario(pub String);
 

@@ -1,8 +1,8 @@
 //! Goal progress ḋ_g (§III-A): is the robot closing on its goal at the speed it should?
 
 use super::{
-    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter,
-    Vital, finite,
+    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Source, Stage, Threshold, ThresholdKey,
+    TickFilter, Vital, finite,
 };
 use crate::inputs::{Input, Ticks};
 
@@ -18,7 +18,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "lag_ticks",
         stage: Stage::Signal,
         kind: ParamKind::Integer,
-        paper: 3.0,
+        default: 3.0,
+        source: Source::AuthorsCode { file: "DataAnalysis/RV_SimExp.ipynb (`diff(periods=3)`)" },
         unit: "ticks",
         help: "L: the signal is (d(k) − d(k−L)) / (L·Δ) (§III-A)",
         min: 1.0,
@@ -28,7 +29,10 @@ const PARAMS: &[ParamSpec] = &[
         key: "normalise",
         stage: Stage::Event,
         kind: ParamKind::Flag,
-        paper: 1.0,
+        default: 1.0,
+        source: Source::Tool {
+            reason: "§III-A puts d_event in [−1, 1] and its ±0.3 thresholds on that scale; neither of the authors' code paths normalises",
+        },
         unit: "",
         help: "divide the filter response by that of an ideal approach at robot.nominal_speed and clamp to [−1, 1]",
         min: 0.0,
@@ -38,7 +42,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "a",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: -6.0,
+        default: -6.0,
+        source: Source::Paper { section: "§III-A", equation: Some("(1)") },
         unit: "",
         help: "sigmoid steepness (§III-A); negative: good progress means low P",
         min: -100.0,
@@ -48,7 +53,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "b",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: -0.15,
+        default: -0.15,
+        source: Source::Paper { section: "§III-A", equation: Some("(1)") },
         unit: "",
         help: "event at which P = 0.5 (§III-A)",
         min: -100.0,
@@ -107,15 +113,14 @@ impl Vital for GoalProgress {
         (from..ticks.len())
             .map(|k| {
                 let now = distance(k)?;
-                let from = k.checked_sub(lag)?;
-                // Across a new goal the distance jumps: the difference would measure the jump, not
-                // the approach, so a lag that spans a goal change is unobserved (and so is every
-                // filter window over it).
-                if ticks.goal[from] != ticks.goal[k] {
-                    return None;
-                }
-                let before = distance(from)?;
-                finite((now - before) / (lag as f64 * ctx.dt_s))
+                // The lag starts no earlier than the current goal: across a new goal the
+                // distance jumps, and a difference over the change would measure the jump (or
+                // read the last metres towards the old goal as receding from the new one). So
+                // the span shrinks to the ticks since the change, and on the change's own tick
+                // there is nothing to difference yet.
+                let span = (1..=lag).take_while(|&j| k >= j && ticks.goal[k - j] == ticks.goal[k]).last()?;
+                let before = distance(k - span)?;
+                finite((now - before) / (span as f64 * ctx.dt_s))
             })
             .collect()
     }
@@ -131,14 +136,30 @@ impl Vital for GoalProgress {
         earlier: &[Option<f64>],
     ) -> Vec<Option<f64>> {
         let normalise = ctx.flag("normalise");
-        let ideal = -ctx.robot.nominal_speed * TEMPLATE.iter().sum::<f64>();
+        let full: f64 = TEMPLATE.iter().sum();
         (earlier.len().min(signal.len())..signal.len())
             .map(|k| {
-                let mut response = 0.0;
+                // The filter weighs only the taps it has: a signal from before a goal change
+                // measured progress towards the goal driven to then and is honest; the tick of
+                // the change itself, and the ticks before the recording, have none. Scaling by
+                // the weight present keeps an ideal approach at the same response however many
+                // taps there are, so the vital is defined from the second tick of every goal.
+                let (mut response, mut weight) = (0.0, 0.0);
                 for (j, h) in TEMPLATE.iter().enumerate() {
-                    response += h * signal[k.checked_sub(j)?]?;
+                    if let Some(Some(s)) = k.checked_sub(j).map(|i| signal[i]) {
+                        response += h * s;
+                        weight += h;
+                    }
                 }
-                if normalise { finite((response / ideal).clamp(-1.0, 1.0)) } else { finite(response) }
+                if weight == 0.0 {
+                    return None;
+                }
+                if normalise {
+                    let ideal = -ctx.robot.nominal_speed * weight;
+                    finite((response / ideal).clamp(-1.0, 1.0))
+                } else {
+                    finite(response * full / weight)
+                }
             })
             .collect()
     }

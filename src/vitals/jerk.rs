@@ -1,6 +1,6 @@
 //! Jerk along z, ȧ_z (§III-B): is the robot being shaken (rough terrain, bumps, near-topples)?
 
-use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
+use super::{Context, Curve, ParamKind, ParamSpec, Source, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 
 /// Jerk: the rate of change of the IMU's mean z acceleration between ticks.
@@ -11,7 +11,10 @@ const PARAMS: &[ParamSpec] = &[
         key: "imu_window_s",
         stage: Stage::Signal,
         kind: ParamKind::Real,
-        paper: 1.0,
+        default: 1.0,
+        source: Source::Tool {
+            reason: "§III-B smooths with a rolling mean and downsamples to one reading per second but gives no window; one second matches that reading",
+        },
         unit: "s",
         help: "ā(k) is the mean of linear_acceleration.z over (t_k − window, t_k] (§III-B: one sample per second)",
         min: 0.001,
@@ -21,7 +24,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "sigma1",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 0.4,
+        default: 0.4,
+        source: Source::Paper { section: "§III-B", equation: Some("(2)") },
         unit: "",
         help: "σ₁: P = 1 − exp(−e²/(2σ₂²)) / (√(2π)·σ₁), clamped to [0, 1] (§III-B)",
         min: 0.001,
@@ -31,7 +35,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "sigma2",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: -0.9,
+        default: -0.9,
+        source: Source::Paper { section: "§III-B", equation: Some("(2)") },
         unit: "m/s³",
         help: "σ₂: the width of the Gaussian (only σ₂² matters) (§III-B)",
         min: -100.0,

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
+use super::{Context, Curve, ParamKind, ParamSpec, Source, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 use crate::recording::Scan;
 
@@ -22,7 +22,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "image_size_px",
         stage: Stage::Signal,
         kind: ParamKind::Integer,
-        paper: 600.0,
+        default: 600.0,
+        source: Source::AuthorsCode { file: "build/rv_test/catkin_generated/installspace/snr_estimator.py" },
         unit: "px",
         help: "the scan is drawn into a square image of this side, the robot at its centre (§III-E)",
         min: 3.0,
@@ -32,7 +33,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "px_per_m",
         stage: Stage::Signal,
         kind: ParamKind::Real,
-        paper: 40.0,
+        default: 40.0,
+        source: Source::AuthorsCode { file: "build/rv_test/catkin_generated/installspace/snr_estimator.py" },
         unit: "px/m",
         help: "image scale (§III-E); returns beyond the image edge are not drawn",
         min: 0.01,
@@ -42,7 +44,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "a",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 5.0,
+        default: 5.0,
+        source: Source::Paper { section: "§III-E", equation: None },
         unit: "",
         help: "sigmoid steepness (§III-E)",
         min: -100.0,
@@ -52,7 +55,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "b",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 1.0,
+        default: 1.0,
+        source: Source::Paper { section: "§III-E", equation: None },
         unit: "",
         help: "σ at which P = 0.5 (§III-E)",
         min: -100.0,

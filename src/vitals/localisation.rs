@@ -2,8 +2,8 @@
 //! the wheels slip?
 
 use super::{
-    Context, Curve, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter, Vital,
-    finite, run_length_from,
+    Context, Curve, ParamKind, ParamSpec, SignalView, Source, Stage, Threshold, ThresholdKey, TickFilter,
+    Vital, finite, run_length_from,
 };
 use crate::inputs::{Input, Ticks};
 
@@ -15,7 +15,10 @@ const PARAMS: &[ParamSpec] = &[
         key: "drift_rate_threshold_m_per_s",
         stage: Stage::Event,
         kind: ParamKind::Real,
-        paper: 0.01,
+        default: 0.01,
+        source: Source::Tool {
+            reason: "§III-C counts ticks where |δ̇_loc| is non-zero; 0.01 m/s is a noise floor below which an EKF's jitter is not drift",
+        },
         unit: "m/s",
         help: "the event counts the seconds |signal| stays above this (§III-C)",
         min: 0.0,
@@ -25,7 +28,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "gain_per_s",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 0.2,
+        default: 0.2,
+        source: Source::Paper { section: "§III-C", equation: Some("(3)") },
         unit: "1/s",
         help: "P = min(gain · e, 1): five seconds of drift is certain suffering (§III-C)",
         min: 0.0,

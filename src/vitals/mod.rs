@@ -120,7 +120,56 @@ pub enum ParamKind {
     Flag,
 }
 
-/// One tunable constant of a vital: where it acts, its paper value, unit and allowed range.
+/// Where a default value comes from: the brief of every constant is to say so (the YAML
+/// comments, `inspect`, the panel's "defaults" and docs/vitals.md all show [`Source::label`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// The paper's text: its section as the paper numbers it, and the equation where the value
+    /// is one of an equation's constants.
+    Paper {
+        /// E.g. `§III-A`.
+        section: &'static str,
+        /// E.g. `(1)`, the paper's equation number; `None` where the text gives the value.
+        equation: Option<&'static str>,
+    },
+    /// The authors' published code (anikethramesh/robotVitals), where the paper gives no value.
+    AuthorsCode {
+        /// The file it is read from, relative to that repository.
+        file: &'static str,
+    },
+    /// This tool's own choice, where neither gives one, and why.
+    Tool {
+        /// Why this value.
+        reason: &'static str,
+    },
+}
+
+impl Source {
+    /// One line for a comment or a tooltip: `paper §III-A eq. (1)`, `authors' code: FILE`,
+    /// `this tool: REASON`.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Paper { section, equation: Some(eq) } => format!("paper {section} eq. {eq}"),
+            Self::Paper { section, equation: None } => format!("paper {section}"),
+            Self::AuthorsCode { file } => format!("authors' code: {file}"),
+            Self::Tool { reason } => format!("this tool: {reason}"),
+        }
+    }
+
+    /// The short form, for a table column or a YAML comment: `paper §III-A (1)`, `authors'
+    /// code`, `this tool`.
+    pub fn short(&self) -> String {
+        match self {
+            Self::Paper { section, equation: Some(eq) } => format!("paper {section} {eq}"),
+            Self::Paper { section, equation: None } => format!("paper {section}"),
+            Self::AuthorsCode { .. } => "authors' code".to_owned(),
+            Self::Tool { .. } => "this tool".to_owned(),
+        }
+    }
+}
+
+/// One tunable constant of a vital: where it acts, its default and where that comes from, its
+/// unit and allowed range.
 #[derive(Debug, Clone, Copy)]
 pub struct ParamSpec {
     /// Key under `vitals.<id>` in the profile.
@@ -129,8 +178,10 @@ pub struct ParamSpec {
     pub stage: Stage,
     /// The kind of value.
     pub kind: ParamKind,
-    /// The value the paper uses (flags: 1 on, 0 off).
-    pub paper: f64,
+    /// The value a profile that leaves the key out gets (flags: 1 on, 0 off).
+    pub default: f64,
+    /// Where [`default`](ParamSpec::default) comes from.
+    pub source: Source,
     /// Unit, for display (`m/s`, `s`, `px`, or empty).
     pub unit: &'static str,
     /// What it does, with the paper's section.
@@ -176,7 +227,7 @@ pub struct Context<'a> {
 }
 
 impl<'a> Context<'a> {
-    /// The context for `vital` with its `settings` (none: every parameter at the paper's value)
+    /// The context for `vital` with its `settings` (none: every parameter at its default)
     /// on `robot`, ticks `dt_s` apart.
     pub fn new(
         vital: &dyn Vital,
@@ -187,12 +238,12 @@ impl<'a> Context<'a> {
         let specs = vital.params();
         let values = specs
             .iter()
-            .map(|s| settings.and_then(|v| v.params.get(s.key)).map_or(s.paper, |v| v.as_f64()))
+            .map(|s| settings.and_then(|v| v.params.get(s.key)).map_or(s.default, |v| v.as_f64()))
             .collect();
         Self { dt_s, robot, specs, values }
     }
 
-    /// The value of parameter `key`: the profile's, else the paper's (NaN for a key the vital
+    /// The value of parameter `key`: the profile's, else its default (NaN for a key the vital
     /// does not have).
     pub fn param(&self, key: &str) -> f64 {
         self.specs.iter().position(|s| s.key == key).map_or(f64::NAN, |i| self.values[i])
@@ -357,10 +408,10 @@ mod tests {
     }
 
     #[test]
-    fn every_paper_value_lies_in_its_allowed_range() {
+    fn every_default_lies_in_its_allowed_range() {
         for v in REGISTRY {
             for p in v.params() {
-                assert!(p.min <= p.paper && p.paper <= p.max, "{}.{}", v.id(), p.key);
+                assert!(p.min <= p.default && p.default <= p.max, "{}.{}", v.id(), p.key);
             }
         }
     }

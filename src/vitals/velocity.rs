@@ -1,8 +1,8 @@
 //! Velocity ẋ (§III-D): is the robot stalled, or running away faster than it can drive?
 
 use super::{
-    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Stage, Threshold, ThresholdKey, TickFilter,
-    Vital, finite, run_length_from,
+    Context, Curve, Global, ParamKind, ParamSpec, SignalView, Source, Stage, Threshold, ThresholdKey,
+    TickFilter, Vital, finite, run_length_from,
 };
 use crate::inputs::{Input, Ticks};
 
@@ -14,7 +14,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "stall_speed_m_per_s",
         stage: Stage::Event,
         kind: ParamKind::Real,
-        paper: 0.01,
+        default: 0.01,
+        source: Source::Paper { section: "§III-D", equation: None },
         unit: "m/s",
         help: "the event counts the seconds the speed stays at or below this, or at or above robot.max_speed (§III-D)",
         min: 0.0,
@@ -24,7 +25,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "a",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 1.5,
+        default: 1.5,
+        source: Source::Paper { section: "§III-D", equation: Some("(4)") },
         unit: "1/s",
         help: "sigmoid steepness (§III-D)",
         min: -100.0,
@@ -34,7 +36,8 @@ const PARAMS: &[ParamSpec] = &[
         key: "b",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        paper: 2.5,
+        default: 2.5,
+        source: Source::Paper { section: "§III-D", equation: Some("(4)") },
         unit: "s",
         help: "seconds stalled at which P = 0.5 (§III-D)",
         min: -1000.0,
