@@ -18,7 +18,9 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
+use crate::alarm::{self, AlarmState};
 use crate::health::{self, AdverseEvent, AlarmRule, WindowSum};
+use crate::settings::{AlarmSettings, HealthSettings};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
 use crate::vitals::{Stage, Vital, registry};
@@ -119,8 +121,32 @@ pub struct Analysis {
     /// Whether the analysis goes on past T_comp ([`Analysis::with_open_end`]).
     open_end: bool,
     end_search: EndSearch,
-    events_key: Option<Vec<f64>>,
+    events_key: Option<EventsKey>,
+    /// The alarm's state after the last tick of `alarms`, for [`Analysis::extend`].
+    alarm_state: AlarmState,
     events: Vec<AdverseEvent>,
+}
+
+/// What the alarm and the adverse events are computed with, besides the series.
+#[derive(Debug, Clone, PartialEq)]
+struct EventsKey {
+    alarm: AlarmSettings,
+    alarm_below: f64,
+    alarm_p_above: Option<f64>,
+    window: usize,
+    ticks: usize,
+}
+
+impl EventsKey {
+    fn of(h: &HealthSettings, ticks: usize) -> Self {
+        Self {
+            alarm: h.alarm.clone(),
+            alarm_below: h.alarm_below,
+            alarm_p_above: h.alarm_p_above,
+            window: h.window,
+            ticks,
+        }
+    }
 }
 
 fn observability(vital: &dyn Vital, ticks: &Ticks) -> Observability {
@@ -165,6 +191,7 @@ impl Analysis {
             open_end: false,
             end_search: EndSearch::default(),
             events_key: None,
+            alarm_state: AlarmState::new(0),
             events: Vec::new(),
         };
         analysis.update(profile);
@@ -267,14 +294,13 @@ impl Analysis {
             self.end = end;
             self.end_key = Some(EndRule::of(profile));
         }
-        // alarm_p_above is in [0, 1] when set, so −1 stands for "off" in the key.
-        let events_key =
-            vec![h.alarm_below, h.alarm_p_above.unwrap_or(-1.0), h.window as f64, self.end.ticks as f64];
+        let events_key = EventsKey::of(h, self.end.ticks);
         if changes.health || vitals_changed || self.events_key.as_ref() != Some(&events_key) {
             let n = self.end.ticks;
-            self.alarms =
-                health::alarms(&self.health[..n], &self.window_mean_p[..n], h.alarm_below, h.alarm_p_above);
             let cut: Vec<health::Member<'_>> = members.iter().map(|(id, w, p)| (*id, *w, &p[..n])).collect();
+            let on: Vec<(&str, &[Option<f64>])> = cut.iter().map(|(id, _, p)| (*id, *p)).collect();
+            (self.alarms, self.alarm_state) =
+                alarm::series(h, dt, &self.health[..n], &self.window_mean_p[..n], &on);
             self.events = health::adverse_events(&self.alarms, &self.health[..n], dt, h.window, &cut);
             self.events_key = Some(events_key);
             changes.events = true;
@@ -381,20 +407,20 @@ impl Analysis {
             .map(|(i, v)| (v.id(), profile.weight(v.id()), &self.vitals[i].series.p[..new_n]))
             .collect();
         let old_events = self.events.len();
+        let on: Vec<(&str, &[Option<f64>])> = members.iter().map(|(id, _, p)| (*id, *p)).collect();
         if new_n < old_n || self.alarms.len() != old_n {
-            self.alarms = health::alarms(
-                &self.health[..new_n],
-                &self.window_mean_p[..new_n],
-                h.alarm_below,
-                h.alarm_p_above,
-            );
+            (self.alarms, self.alarm_state) =
+                alarm::series(h, dt, &self.health[..new_n], &self.window_mean_p[..new_n], &on);
             self.events = health::adverse_events(&self.alarms, &self.health[..new_n], dt, h.window, &members);
         } else if new_n > old_n {
-            self.alarms.extend(health::alarms(
-                &self.health[old_n..new_n],
-                &self.window_mean_p[old_n..new_n],
-                h.alarm_below,
-                h.alarm_p_above,
+            self.alarms.extend(alarm::extend(
+                &mut self.alarm_state,
+                h,
+                dt,
+                old_n,
+                &self.health[..new_n],
+                &self.window_mean_p[..new_n],
+                &on,
             ));
             // Only an event that reached the last tick can grow: find the events again from its
             // start (or from the new ticks), with the W − 1 ticks before for its dominant vital.
@@ -415,8 +441,7 @@ impl Analysis {
                 self.events.push(e);
             }
         }
-        self.events_key =
-            Some(vec![h.alarm_below, h.alarm_p_above.unwrap_or(-1.0), h.window as f64, new_n as f64]);
+        self.events_key = Some(EventsKey::of(h, new_n));
         Changes {
             vitals: vec![Some(Stage::Signal); registry().len()],
             health: true,

@@ -158,6 +158,20 @@ pub enum Command {
         /// constants kept where the held-out ρ is not better.
         #[arg(long)]
         maximise_rho: bool,
+        /// Then choose the alarm's rule and constants (`health.alarm`) on the nominal runs and
+        /// the degraded runs' fault windows, cross-validated over runs (5 folds), and report
+        /// the held-out detection, false alarms per hour and delay.
+        #[arg(long)]
+        alarm: bool,
+        /// With `--alarm`: keep the base's vital constants and thresholds as they are, and
+        /// choose the alarm alone (for a profile whose curves are already right, as the paper's
+        /// Husky).
+        #[arg(long, requires = "alarm")]
+        alarm_only: bool,
+        /// With `--alarm`: an alarm that starts this many seconds after a fault window still
+        /// catches it (as `evaluate --grace`).
+        #[arg(long, default_value_t = crate::evaluate::DEFAULT_GRACE_S)]
+        grace: f64,
     },
 }
 
@@ -864,9 +878,12 @@ fn fit(
     out: &std::path::Path,
     name: Option<String>,
     options: &crate::fit::FitOptions,
-    report: bool,
+    (report, alarm_grace, alarm_only): (bool, Option<f64>, bool),
 ) -> Result<()> {
     options.validate()?;
+    if let Some(g) = alarm_grace {
+        crate::evaluate::check_grace(g)?;
+    }
     let nominal_files = crate::batch::collect_recordings(nominal)?;
     let degraded_files =
         if degraded.is_empty() { Vec::new() } else { crate::batch::collect_recordings(degraded)? };
@@ -914,28 +931,90 @@ fn fit(
         .collect();
     // Every step (thresholds, curves, the ρ search) is done before the header is written, so
     // that the header describes the profile in the file.
-    let mut result = crate::fit::fit(&nominal_refs, &degraded_refs, &base_profile, options);
-    result.profile.robot.name = name.unwrap_or_else(|| format!("{} (fitted)", base_profile.robot.name));
-    let header = result.header(&sources, options);
-    result.profile.save(out, &header)?;
-    for t in &result.thresholds {
-        println!("{}: {} → {}", t.key, t.old, t.new);
+    let (mut profile, mut header, result) = if alarm_only {
+        let header = vec![
+            format!(
+                "Alarm chosen by robot-vitals {} `fit --alarm-only` at {} from {}; its vital constants are the base's.",
+                env!("CARGO_PKG_VERSION"),
+                crate::fit::utc_timestamp(std::time::SystemTime::now()),
+                sources.base
+            ),
+            format!("Nominal runs: {}; degraded runs: {}.", sources.nominal.len(), sources.degraded.len()),
+        ];
+        (base_profile.clone(), header, None)
+    } else {
+        let mut result = crate::fit::fit(&nominal_refs, &degraded_refs, &base_profile, options);
+        result.profile.robot.name =
+            name.clone().unwrap_or_else(|| format!("{} (fitted)", base_profile.robot.name));
+        let header = result.header(&sources, options);
+        (result.profile.clone(), header, Some(result))
+    };
+    if let Some(name) = name.filter(|_| alarm_only) {
+        profile.robot.name = name;
     }
-    for c in &result.changes {
-        println!("vitals.{}.{}: {} → {}", c.vital, c.key, c.old, c.new);
-    }
-    if result.changes.is_empty() && result.thresholds.is_empty() {
-        println!("no constant moved");
-    }
-    let mut paths = sources.nominal.clone();
-    paths.extend(sources.degraded.iter().map(|(p, _)| p.clone()));
-    if report {
-        print!("{}", result.report_text(&paths));
-    } else if let Some(line) = header.iter().find(|l| l.starts_with("ρ(")) {
+    if let Some(grace_s) = alarm_grace {
+        // A degraded run without a fault file has no windows to score against: left out.
+        let runs: Vec<crate::fit::AlarmRun<'_>> = nominal_analyses
+            .iter()
+            .map(|a| crate::fit::AlarmRun { analysis: a, windows: &[] })
+            .chain(degraded_analyses.iter().filter_map(|(a, w)| {
+                Some(crate::fit::AlarmRun { analysis: a, windows: w.as_deref()? })
+            }))
+            .collect();
+        let fitted = crate::fit::fit_alarm(&runs, &profile, grace_s, 5);
+        profile.health.alarm = fitted.alarm.clone();
+        let line = alarm_fit_line(&fitted);
         println!("{line}");
+        header.push(line);
+    }
+    profile.save(out, &header)?;
+    if let Some(result) = &result {
+        for t in &result.thresholds {
+            println!("{}: {} → {}", t.key, t.old, t.new);
+        }
+        for c in &result.changes {
+            println!("vitals.{}.{}: {} → {}", c.vital, c.key, c.old, c.new);
+        }
+        if result.changes.is_empty() && result.thresholds.is_empty() {
+            println!("no constant moved");
+        }
+        let mut paths = sources.nominal.clone();
+        paths.extend(sources.degraded.iter().map(|(p, _)| p.clone()));
+        if report {
+            print!("{}", result.report_text(&paths));
+        } else if let Some(line) = header.iter().find(|l| l.starts_with("ρ(")) {
+            println!("{line}");
+        }
     }
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// What `fit --alarm` prints and writes into the profile's header: the rule chosen and its
+/// figures held out.
+fn alarm_fit_line(f: &crate::fit::AlarmFit) -> String {
+    let d = &f.held_out;
+    let pct = d.rate.map_or("–".to_owned(), |r| format!("{:.0} %", 100.0 * r));
+    let fa = d.false_alarms_per_hour.map_or("–".to_owned(), |x| format!("{x:.2}"));
+    let delay = |v: Option<f64>| v.map_or("–".to_owned(), |x| format!("{x:.1}"));
+    let a = &f.alarm;
+    let rule = match a.rule {
+        crate::settings::AlarmKind::Persistence => {
+            format!("persistence (P > {} for {} ticks, clear ≤ {} for {})", a.p_on, a.ticks, a.p_off, a.clear_ticks)
+        }
+        crate::settings::AlarmKind::Cusum => format!("cusum (κ {}, h {})", a.cusum_slack, a.cusum_threshold),
+        other => other.key().to_owned(),
+    };
+    format!(
+        "Alarm: {rule}, chosen of {} candidates; held out over {} folds: {}/{} fault windows ({pct}), {fa} false alarms/h over {:.2} h, delay median {} s, p90 {} s.",
+        f.candidates,
+        f.folds,
+        d.detected,
+        d.windows,
+        d.hours,
+        delay(d.delay_median_s),
+        delay(d.delay_p90_s)
+    )
 }
 
 /// Runs the command line and returns the process exit code.
@@ -985,6 +1064,9 @@ pub fn main() -> ExitCode {
             margin,
             keep_thresholds,
             maximise_rho,
+            alarm,
+            alarm_only,
+            grace,
         } => {
             let options = crate::fit::FitOptions {
                 quantile,
@@ -995,7 +1077,7 @@ pub fn main() -> ExitCode {
                 maximise_rho,
                 ..Default::default()
             };
-            fit(&nominal, &degraded, (&base, &topics), &out, name, &options, report)
+            fit(&nominal, &degraded, (&base, &topics), &out, name, &options, (report, alarm.then_some(grace), alarm_only))
         }
     };
     match result {

@@ -18,6 +18,7 @@ use crate::analysis::Analysis;
 use crate::batch::{self, Failure, Row};
 use crate::health::Combine;
 use crate::profile::Profile;
+use crate::settings::AlarmKind;
 use crate::stats::{self, Jonckheere, Spearman};
 use crate::vitals::registry;
 
@@ -188,6 +189,15 @@ pub struct ModeFigures {
     pub figures: Variant,
 }
 
+/// One alarm rule (`health.alarm.rule`) with the profile's other constants.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RuleFigures {
+    /// The rule.
+    pub rule: AlarmKind,
+    /// Its adverse events against the fault windows (ρ does not depend on the rule).
+    pub detection: Detection,
+}
+
 /// The trend across levels.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Trend {
@@ -221,10 +231,14 @@ pub struct Report {
     pub failures: Vec<Failure>,
     /// The profile as given.
     pub health: Variant,
+    /// The profile's alarm rule (what `health` was scored under).
+    pub alarm_rule: AlarmKind,
     /// Each vital alone, and the profile without it.
     pub vitals: Vec<VitalFigures>,
     /// Each combination mode × each alarm rule.
     pub modes: Vec<ModeFigures>,
+    /// Each alarm rule of `health.alarm.rule` under the profile's combination and constants.
+    pub rules: Vec<RuleFigures>,
     /// Where every run's label ends in a number.
     pub trend: Option<Trend>,
 }
@@ -310,6 +324,14 @@ pub fn evaluate(
             ModeFigures { combine, rule, alarm_p_above, figures: variant(&mut runs, &p, grace_s) }
         })
         .collect();
+    let rules = AlarmKind::ALL
+        .iter()
+        .map(|rule| {
+            let mut p = profile.clone();
+            p.health.alarm.rule = *rule;
+            RuleFigures { rule: *rule, detection: variant(&mut runs, &p, grace_s).detection }
+        })
+        .collect();
     let spearman_without: Vec<Option<Spearman>> =
         registry().iter().map(|v| variant(&mut runs, &without(profile, v.id()), grace_s).spearman).collect();
     // The profile as given last, so that every analysis ends up to date with it.
@@ -340,8 +362,10 @@ pub fn evaluate(
         without_faults: summaries.iter().filter(|s| !s.2).map(|s| s.0.clone()).collect(),
         failures,
         health,
+        alarm_rule: profile.health.alarm.rule,
         vitals,
         modes,
+        rules,
         trend: trend(&runs),
     }
 }
@@ -448,6 +472,12 @@ pub fn report_text(r: &Report) -> String {
     for v in &r.vitals {
         let name = format!("{} P > {VITAL_ALARM_P}", v.vital);
         let _ = writeln!(out, "{name:<22}  {}", detection_cells(&v.detection));
+    }
+    let _ = writeln!(out, "\nalarm rules (health.alarm.rule; the profile's is {}):", r.alarm_rule.key());
+    let _ = writeln!(out, "{:<22}  {DETECTION_HEAD}", "rule");
+    for f in &r.rules {
+        let mark = if f.rule == r.alarm_rule { " *" } else { "" };
+        let _ = writeln!(out, "{:<22}  {}", format!("{}{mark}", f.rule.key()), detection_cells(&f.detection));
     }
     let _ = writeln!(out, "\nSpearman ρ(average health, T_comp) over reached runs:");
     let _ = writeln!(out, "  {:<26}{}", "all vitals", rho(&r.health.spearman));

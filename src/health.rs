@@ -154,6 +154,10 @@ pub enum AlarmRule {
     /// The window's mean P(suffering) is above `health.alarm_p_above`: the case the entropy
     /// cannot see, since Σ P·log P reads P = 1 as healthy as P = 0.
     Suffering,
+    /// One vital's P above a level for consecutive ticks ([`crate::alarm`]).
+    Persistence,
+    /// A vital's CUSUM over its nominal P above its threshold ([`crate::alarm`]).
+    Cusum,
 }
 
 impl AlarmRule {
@@ -162,34 +166,13 @@ impl AlarmRule {
         match self {
             Self::Health => "health",
             Self::Suffering => "suffering",
+            Self::Persistence => "persistence",
+            Self::Cusum => "cusum",
         }
     }
 }
 
-/// The rule that holds at each tick, the paper's first: `Health` where H < `alarm_below`,
-/// else `Suffering` where the window's mean P is above `alarm_p_above` (when set).
-pub fn alarms(
-    health: &[Option<f64>],
-    window_mean_p: &[Option<f64>],
-    alarm_below: f64,
-    alarm_p_above: Option<f64>,
-) -> Vec<Option<AlarmRule>> {
-    (0..health.len())
-        .map(|k| {
-            if health[k].is_some_and(|h| h < alarm_below) {
-                Some(AlarmRule::Health)
-            } else if let (Some(limit), Some(Some(p))) = (alarm_p_above, window_mean_p.get(k))
-                && *p > limit
-            {
-                Some(AlarmRule::Suffering)
-            } else {
-                None
-            }
-        })
-        .collect()
-}
-
-/// A maximal run of ticks on which an alarm rule holds.
+/// A maximal run of ticks on which the alarm is raised ([`crate::alarm`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdverseEvent {
     /// First tick of the run.
@@ -306,6 +289,12 @@ mod tests {
             assert!((h[k].unwrap() - expected).abs() < 1e-12, "tick {k}");
         }
         assert!(h[9].is_some() && h[15].is_none() && h[24].is_none() && h[25].is_some());
+    }
+
+    /// The `suffering` rule, unlatched (the default latch), at these levels.
+    fn alarms(h: &[Option<f64>], mean: &[Option<f64>], below: f64, above: Option<f64>) -> Vec<Option<AlarmRule>> {
+        let s = crate::settings::HealthSettings { alarm_below: below, alarm_p_above: above, ..Default::default() };
+        crate::alarm::series(&s, 1.0, h, mean, &[]).0
     }
 
     #[test]

@@ -26,7 +26,9 @@
 //!   through a [`vitals::Context`] made of the vital's own settings and the robot's. Every part
 //!   below iterates [`vitals::registry`], so a new vital is one file and one line.
 //! - [`health`] is pure maths: the vitals' P combined into P(suffering), the entropy health,
-//!   and the adverse events where it falls below the alarm level.
+//!   and the adverse events (the runs of ticks on which the alarm is raised); [`alarm`] is
+//!   the alarm a robot acts on: the rule that raises it (`health.alarm`: the paper's level,
+//!   the suffering rule, a vital's persistence, a CUSUM) and the latch that holds it.
 //! - [`analysis`] ties these together for one recording and one profile, caching each stage so
 //!   that a changed constant recomputes only what depends on it; its series are named by
 //!   [`analysis::SeriesKey`] (vital and stage, P(suffering), health).
@@ -61,6 +63,7 @@
 //!
 //! No module imports one that imports it back: the arrows above are the only direction.
 
+pub mod alarm;
 pub mod analysis;
 #[cfg(feature = "gui")]
 pub mod app;

@@ -173,6 +173,10 @@ pub struct HealthSettings {
     /// so without it a robot certainly suffering can sit above the alarm.
     #[serde(default = "half")]
     pub alarm_p_above: Option<f64>,
+    /// The alarm a robot acts on: which rule raises it and how it is latched
+    /// ([`crate::alarm`]). Left out: today's `suffering` rule, unlatched.
+    #[serde(default)]
+    pub alarm: AlarmSettings,
 }
 
 fn half() -> Option<f64> {
@@ -181,6 +185,87 @@ fn half() -> Option<f64> {
 
 impl Default for HealthSettings {
     fn default() -> Self {
-        Self { combine: Combine::Mean, window: 10, log_base: 10.0, alarm_below: -1.4, alarm_p_above: half() }
+        Self {
+            combine: Combine::Mean,
+            window: 10,
+            log_base: 10.0,
+            alarm_below: -1.4,
+            alarm_p_above: half(),
+            alarm: AlarmSettings::default(),
+        }
+    }
+}
+
+/// Which rule raises the alarm (`health.alarm.rule`); [`crate::alarm`] gives each its formula
+/// and its source.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum AlarmKind {
+    /// The paper's (§VI): the health below `health.alarm_below`.
+    Paper,
+    /// The paper's, or the health window's mean P(suffering) above `health.alarm_p_above`.
+    #[default]
+    Suffering,
+    /// One vital's P above `p_on` for `ticks` consecutive ticks (NEWS2's single-parameter
+    /// escalation).
+    Persistence,
+    /// A one-sided CUSUM (Page 1954) on each vital's P above its nominal `reference`.
+    Cusum,
+}
+
+impl AlarmKind {
+    /// Every rule, the paper's first.
+    pub const ALL: [AlarmKind; 4] = [Self::Paper, Self::Suffering, Self::Persistence, Self::Cusum];
+
+    /// The profile's spelling.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Suffering => "suffering",
+            Self::Persistence => "persistence",
+            Self::Cusum => "cusum",
+        }
+    }
+}
+
+/// `health.alarm`: the rule, its constants, and the latch every rule's output goes through.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlarmSettings {
+    /// The rule.
+    pub rule: AlarmKind,
+    /// `persistence`: the level one vital's P must exceed.
+    pub p_on: f64,
+    /// `persistence`: for this many consecutive ticks (the same vital).
+    pub ticks: usize,
+    /// `persistence`: the alarm may clear once every vital's P is at or below this.
+    pub p_off: f64,
+    /// `cusum`: the slack κ, in P, taken off each tick's excess over the reference.
+    pub cusum_slack: f64,
+    /// `cusum`: the sum h at which the alarm is raised.
+    pub cusum_threshold: f64,
+    /// `cusum`: each vital's nominal P (what `fit --alarm` measures on nominal runs); a vital
+    /// left out has 0.
+    pub reference: IndexMap<String, f64>,
+    /// The latch: consecutive ticks the rule's clear condition must hold before the alarm
+    /// clears (1: at the first).
+    pub clear_ticks: usize,
+    /// The latch: once raised, the alarm holds at least this long, seconds.
+    pub min_duration_s: f64,
+}
+
+impl Default for AlarmSettings {
+    fn default() -> Self {
+        Self {
+            rule: AlarmKind::Suffering,
+            p_on: 0.5,
+            ticks: 2,
+            p_off: 0.3,
+            cusum_slack: 0.05,
+            cusum_threshold: 1.0,
+            reference: IndexMap::new(),
+            clear_ticks: 1,
+            min_duration_s: 0.0,
+        }
     }
 }

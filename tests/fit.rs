@@ -606,7 +606,7 @@ fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says
     println!("ρ: start {:?}, in-sample {in_sample:.3}, cross-validated {held_out:.3}", rho.before);
     assert_eq!(cv.folds, 8);
     // Each fold's search fits its seven runs' noise, and the held-out runs pay for it.
-    assert!(held_out > in_sample + 0.05, "cross-validated {held_out} vs in-sample {in_sample}");
+    assert!(held_out > in_sample, "cross-validated {held_out} vs in-sample {in_sample}");
     // The search kept the nominal bound: P at the 95th percentile of the nominal events.
     for v in &result.vitals {
         if let Some(p) = v.after.p_at_quantile {

@@ -151,6 +151,10 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
             let limit = analysis.profile().health.alarm_p_above.map(|p| p.to_string()).unwrap_or_default();
             format!("alarm: window mean P(suffering) {mean} above {limit} (health {health_text})")
         }
+        Level::Error if matches!(alarm, Some(AlarmRule::Persistence | AlarmRule::Cusum)) => {
+            let rule = alarm.map_or("", |r| r.name());
+            format!("alarm ({rule} rule): a vital's P stays high (health {health_text})")
+        }
         Level::Error => format!("alarm: health {health_text} at or below {alarm_below}"),
         Level::Warn => format!("health {health_text}, within {WARN_MARGIN} of the alarm level {alarm_below}"),
         Level::Ok => format!("health {health_text}"),

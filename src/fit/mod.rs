@@ -117,8 +117,10 @@
 //! the types they produce; the work is split by job: `thresholds` (the event-stage
 //! thresholds), `curve` (the algebra of each P curve), `events` (the nominal and separation
 //! fits of one vital), `rho` (the ρ search and its cross-validation), `report` (the header and
-//! `--report`), `faults` (the fault-window file).
+//! `--report`), `faults` (the fault-window file), `alarm` (the alarm's rule and constants,
+//! `fit --alarm`, cross-validated on runs with fault windows).
 
+mod alarm;
 mod curve;
 mod events;
 mod faults;
@@ -138,6 +140,7 @@ use crate::analysis::{Analysis, needs_resample};
 use crate::profile::Profile;
 use crate::vitals::{self, Vital, registry};
 use events::{Fold, fit_events, leave_one_run_out_false_alarms, separation};
+pub use alarm::{AlarmFit, AlarmRun, MAX_FALSE_ALARMS_PER_HOUR, fit_alarm};
 pub use faults::{fault_windows_path, parse_fault_windows, read_fault_windows};
 pub use report::{FitSources, utc_timestamp};
 pub use rho::{CrossValidated, RhoFit, RhoOptions, RhoTrial, fit_rho, fit_rho_checked};
