@@ -184,7 +184,8 @@ fn experiment_section(ui: &mut egui::Ui, tuner: &Tuner, actions: &mut Vec<Action
         }
     });
     if let (Some(d), Some(old)) = (&now.detection, &then.detection) {
-        ui.label(format!("health against {} fault window(s), grace {} s", d.windows, state.grace_s));
+        let rule = tuner.profile.health.alarm.rule.key();
+        ui.label(format!("alarm ({rule} rule) against {} fault window(s), grace {} s", d.windows, state.grace_s));
         moved(ui, "detection rate", d.rate, old.rate, Better::Higher, 2);
         moved(
             ui,
@@ -389,6 +390,7 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
         ui.add_enabled(on, egui::DragValue::new(&mut limit).speed(0.01).range(0.0..=1.0).max_decimals(3));
         h.alarm_p_above = on.then_some(limit);
     });
+    alarm_widgets(ui, &mut h.alarm);
     if ui
         .small_button("defaults")
         .on_hover_text("every health setting at its default (each shows its source)")
@@ -566,4 +568,42 @@ fn curve(ui: &mut egui::Ui, tuner: &Tuner, i: usize, vital: &dyn Vital) {
     label(rect.left_bottom(), egui::Align2::LEFT_BOTTOM, format!("{lo:.2}"));
     label(rect.right_bottom(), egui::Align2::RIGHT_BOTTOM, format!("{hi:.2}"));
     ui.weak(format!("{} events; bars: how often the recording's event falls there", events.len()));
+}
+
+/// The alarm's rule and the constants of that rule and of the latch (`health.alarm`): what
+/// the adverse events, and so the experiment's detection figures, follow.
+fn alarm_widgets(ui: &mut egui::Ui, a: &mut crate::settings::AlarmSettings) {
+    use crate::settings::AlarmKind;
+    egui::ComboBox::from_label("alarm rule").selected_text(a.rule.key()).show_ui(ui, |ui| {
+        for rule in AlarmKind::ALL {
+            ui.selectable_value(&mut a.rule, rule, rule.key());
+        }
+    });
+    let real = |ui: &mut egui::Ui, label: &str, value: &mut f64, range: std::ops::RangeInclusive<f64>, help: &str| {
+        ui.horizontal(|ui| {
+            let l = ui.label(label).on_hover_text(help);
+            ui.add(egui::DragValue::new(value).speed(0.01).range(range).max_decimals(3)).labelled_by(l.id);
+        });
+    };
+    let count = |ui: &mut egui::Ui, label: &str, value: &mut usize, help: &str| {
+        ui.horizontal(|ui| {
+            let l = ui.label(label).on_hover_text(help);
+            ui.add(egui::DragValue::new(value).speed(0.1).range(1..=1000)).labelled_by(l.id);
+        });
+    };
+    match a.rule {
+        AlarmKind::Persistence => {
+            real(ui, "alarm p_on", &mut a.p_on, 0.0..=1.0, "one vital's P above this …");
+            count(ui, "alarm ticks", &mut a.ticks, "… for this many consecutive ticks");
+            real(ui, "alarm p_off", &mut a.p_off, 0.0..=1.0, "clears once every vital's P is at or below this");
+            a.p_off = a.p_off.min(a.p_on);
+        }
+        AlarmKind::Cusum => {
+            real(ui, "alarm cusum κ", &mut a.cusum_slack, 0.0..=1.0, "slack taken off each tick's excess of P over its reference");
+            real(ui, "alarm cusum h", &mut a.cusum_threshold, 0.01..=1000.0, "the sum that raises the alarm");
+        }
+        AlarmKind::Paper | AlarmKind::Suffering => {}
+    }
+    count(ui, "alarm clear ticks", &mut a.clear_ticks, "consecutive clear ticks before the alarm clears");
+    real(ui, "alarm min duration s", &mut a.min_duration_s, 0.0..=86_400.0, "once raised, held at least this long");
 }
