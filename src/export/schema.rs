@@ -55,7 +55,9 @@ const DEFINITIONS: &[(&str, &str)] = &[
 
 const SEPARATOR: &str = "================================================================================";
 
-fn own_definition(name: &str) -> Option<&'static str> {
+/// The `ros2msg` definition of `name` alone (`std_msgs/Header`, without `/msg/`), its
+/// dependencies not embedded: what [`super::type_hash`] describes the type from.
+pub fn own_definition(name: &str) -> Option<&'static str> {
     DEFINITIONS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d)
 }
 

@@ -10,9 +10,9 @@
 //!   alone, without its leading slash; the key names no type.
 //!
 //! Publishing under `rmw_zenoh` needs the type hash of what is published: the two types this
-//! tool publishes carry their real RIHS01 hashes ([`type_hash`]), as `rosidl` generates them
-//! for Jazzy, so that an `rmw_zenoh` subscriber of `/diagnostics` (rqt_robot_monitor, the
-//! diagnostic aggregator) matches the key.
+//! tool publishes carry their real RIHS01 hashes ([`type_hash`], computed from their
+//! definitions as `rosidl` computes them), so that an `rmw_zenoh` subscriber of `/diagnostics`
+//! (the diagnostic aggregator, `ros2 topic echo`) matches the key.
 
 /// The two key formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -26,20 +26,18 @@ pub enum KeyFormat {
     Ros2Dds,
 }
 
-/// `std_msgs/msg/Float64`'s RIHS01 type hash (rosidl, Jazzy).
+/// `std_msgs/msg/Float64`'s RIHS01 type hash as rosidl publishes it (Jazzy); what
+/// [`type_hash`] computes (a test checks it).
 pub const FLOAT64_HASH: &str = "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a";
 
-/// `diagnostic_msgs/msg/DiagnosticArray`'s RIHS01 type hash (rosidl, Jazzy).
+/// `diagnostic_msgs/msg/DiagnosticArray`'s RIHS01 type hash as rosidl publishes it (Jazzy).
 pub const DIAGNOSTIC_ARRAY_HASH: &str =
     "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e";
 
-/// The RIHS01 hash of a type this tool publishes.
-pub fn type_hash(ros_type: &str) -> Option<&'static str> {
-    match ros_type {
-        "std_msgs/msg/Float64" => Some(FLOAT64_HASH),
-        "diagnostic_msgs/msg/DiagnosticArray" => Some(DIAGNOSTIC_ARRAY_HASH),
-        _ => None,
-    }
+/// The RIHS01 hash of a type this tool writes or reads, computed from its definition
+/// ([`crate::export::type_hash`]); `None` for another.
+pub fn type_hash(ros_type: &str) -> Option<String> {
+    crate::export::type_hash::rihs01(ros_type)
 }
 
 /// A topic name as a key's chunks: without its leading (and any trailing) slash.
@@ -59,7 +57,7 @@ pub fn subscription(format: KeyFormat, domain: u32, topic: &str) -> String {
 pub fn publication(format: KeyFormat, domain: u32, topic: &str, ros_type: &str) -> String {
     match format {
         KeyFormat::RmwZenoh => {
-            let hash = type_hash(ros_type).unwrap_or("TypeHashNotSupported");
+            let hash = type_hash(ros_type).unwrap_or_else(|| "TypeHashNotSupported".to_owned());
             format!("{domain}/{}/{}/{hash}", bare(topic), dds_type(ros_type))
         }
         KeyFormat::Ros2Dds => bare(topic).to_owned(),
@@ -136,6 +134,12 @@ mod tests {
             publication(KeyFormat::Ros2Dds, 7, "/robot_vitals/health", "std_msgs/msg/Float64"),
             "robot_vitals/health"
         );
+    }
+
+    #[test]
+    fn the_published_types_hash_to_rosidls_values() {
+        assert_eq!(type_hash("std_msgs/msg/Float64").as_deref(), Some(FLOAT64_HASH));
+        assert_eq!(type_hash("diagnostic_msgs/msg/DiagnosticArray").as_deref(), Some(DIAGNOSTIC_ARRAY_HASH));
     }
 
     #[test]
