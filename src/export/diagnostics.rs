@@ -1,14 +1,22 @@
 //! The analysis as ROS messages: one tick as a `diagnostic_msgs/msg/DiagnosticArray` (what
-//! `rqt_robot_monitor`, Foxglove's Diagnostics panel and the diagnostic aggregator read), and a
-//! number as a `std_msgs/msg/Float64`; both serialised as CDR by [`to_cdr`]. The MCAP export
-//! ([`super::mcap`]) writes them, and a live monitor can publish the same messages.
+//! the diagnostic aggregator, `rqt_robot_monitor` through it, and Foxglove's Diagnostics panel
+//! read), and a number as a `std_msgs/msg/Float64`; both serialised as CDR by [`to_cdr`]. The
+//! MCAP export ([`super::mcap`]) writes them, and a live monitor publishes the same messages.
 //!
-//! The model. A tick's array holds one status, named [`STATUS_NAME`], whose level is
-//! ([`level`]):
+//! The model. A tick's array holds the health's status, named [`STATUS_NAME`], then one status
+//! per vital (`robot_vitals: <id>`, [`vital_status`]), so that a diagnostics viewer shows which
+//! vital is suffering. Every status's `hardware_id` is the robot's slug ([`hardware_id`]:
+//! `clearpath_husky_a200`, no spaces: PlotJuggler puts it in series paths).
+//!
+//! The health's level ([`level`]):
 //! - **STALE** (3) when the tick cannot be judged: an input the profile maps had been silent at
 //!   it ([`crate::inputs::is_silent`]: no usable message for 2 s, or 3 of its mean periods),
-//!   so that its vitals are running on a held value; or the health is not defined at it (the
-//!   warm-up, before every observed vital has had a P over a whole window, or no vital observed).
+//!   so that its vitals are running on a held value; or the health is not defined at it once
+//!   the warm-up is over (no vital observed).
+//! - **OK** while the health warms up (not defined yet: not every observed vital has had a P
+//!   over a whole window), saying so (`warming up (k of N ticks)`): a STALE item turns the
+//!   aggregator's whole group to ERROR, so STALE there would show every robot in error at each
+//!   start.
 //! - **ERROR** (2) when the health is at or below `health.alarm_below` (the paper's −1.4, §VI),
 //!   or the tick's alarm holds by the other rule (the window's mean P(suffering) above
 //!   `health.alarm_p_above`, the case the entropy cannot see).
@@ -24,14 +32,20 @@
 
 use serde::Serialize;
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, Observability};
 use crate::health::AlarmRule;
 use crate::inputs::{Input, InputStatus};
 use crate::recording::messages::{Header2, Time2, encode_cdr};
 use crate::vitals::{Stage, registry};
 
-/// The name of the status every array holds.
+/// The name of the health's status, the first of every array.
 pub const STATUS_NAME: &str = "robot_vitals: health";
+
+/// What every status's name starts with: the aggregator's analyzer groups them by it.
+pub const STATUS_PREFIX: &str = "robot_vitals: ";
+
+/// A vital whose P(suffering | event) is at least this is WARN: more likely suffering than not.
+pub const VITAL_WARN_P: f64 = 0.5;
 
 /// A health this far above the alarm level or less is WARN, in health units.
 pub const WARN_MARGIN: f64 = 0.2;
@@ -64,11 +78,11 @@ pub struct KeyValue {
 pub struct DiagnosticStatus {
     /// [`Level`] as its byte (a CDR octet).
     pub level: u8,
-    /// What reports: [`STATUS_NAME`].
+    /// What reports: [`STATUS_NAME`], or `robot_vitals: <vital id>`.
     pub name: String,
     /// The level in words, with the number that set it.
     pub message: String,
-    /// The robot: the profile's `robot.name`.
+    /// The robot: [`hardware_id`] of the profile's `robot.name`.
     pub hardware_id: String,
     /// The tick's values (see the module doc).
     pub values: Vec<KeyValue>,
@@ -79,7 +93,7 @@ pub struct DiagnosticStatus {
 pub struct DiagnosticArray {
     /// Stamped with the tick's log time; no frame.
     pub header: Header2,
-    /// One status.
+    /// The health's status, then one per vital in the registry's order.
     pub status: Vec<DiagnosticStatus>,
 }
 
@@ -102,11 +116,33 @@ pub fn ros_time(time_ns: u64) -> Time2 {
     Time2 { sec, nanosec: (time_ns % 1_000_000_000) as u32 }
 }
 
-/// The level of a tick from its health, its alarm rule, the alarm level and whether an input
-/// was silent at it (see the module doc).
-pub fn level(health: Option<f64>, alarm: Option<AlarmRule>, alarm_below: f64, silent: bool) -> Level {
+/// The robot's name as a `hardware_id`: lower case, each run of anything but letters and
+/// digits one `_` (`Clearpath Husky A200` → `clearpath_husky_a200`); `robot` when nothing is left.
+pub fn hardware_id(robot_name: &str) -> String {
+    let mut out = String::new();
+    for c in robot_name.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.is_empty() && !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    let out = out.trim_end_matches('_').to_owned();
+    if out.is_empty() { "robot".to_owned() } else { out }
+}
+
+/// The level of a tick from its health, its alarm rule, the alarm level, whether an input was
+/// silent at it and whether the health is still warming up there (see the module doc).
+pub fn level(
+    health: Option<f64>,
+    alarm: Option<AlarmRule>,
+    alarm_below: f64,
+    silent: bool,
+    warming_up: bool,
+) -> Level {
     match health {
         _ if silent => Level::Stale,
+        None if warming_up => Level::Ok,
         None => Level::Stale,
         Some(h) if alarm.is_some() || h <= alarm_below => Level::Error,
         Some(h) if h <= alarm_below + WARN_MARGIN => Level::Warn,
@@ -127,6 +163,20 @@ fn input_name(analysis: &Analysis, input: Input) -> String {
     }
 }
 
+/// Whether the health is still warming up at tick `k`: not defined there nor at any tick
+/// before, while a vital is observed (so that it will be, once the vitals fill their windows).
+pub fn warming_up(analysis: &Analysis, k: usize) -> bool {
+    let observed =
+        (0..registry().len()).any(|i| matches!(analysis.observability(i), Observability::Observed));
+    observed && analysis.health().iter().take(k + 1).all(Option::is_none)
+}
+
+/// How long the health's warm-up lasts, ticks: its window (the health is defined once every
+/// observed vital has had a P over a whole one).
+pub fn warm_up_length(analysis: &Analysis) -> usize {
+    analysis.profile().health.window
+}
+
 /// The status of tick `k` of `analysis` (`k` < `analysis.len()`; past it, the values are empty
 /// and the level STALE).
 pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
@@ -135,7 +185,8 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
     let alarm = analysis.alarms().get(k).copied().flatten();
     let silent: Vec<Input> = analysis.ticks().silent_inputs(k).collect();
     let alarm_below = analysis.profile().health.alarm_below;
-    let level = level(health, alarm, alarm_below, !silent.is_empty());
+    let warming = k < analysis.len() && warming_up(analysis, k);
+    let level = level(health, alarm, alarm_below, !silent.is_empty(), warming);
     let health_text = health.map(|h| format!("{h:.3}")).unwrap_or_default();
     let message = match level {
         Level::Stale if !silent.is_empty() => {
@@ -143,8 +194,10 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
             format!("stale: no message on {} for longer than the silence limit", names.join(", "))
         }
         Level::Stale => {
-            "stale: no health at this tick (warm-up: not every observed vital has had a P over a whole window)"
-                .to_owned()
+            "stale: no health at this tick (no observed vital has a P over a whole window)".to_owned()
+        }
+        Level::Ok if health.is_none() => {
+            format!("warming up ({} of {} ticks)", k + 1, warm_up_length(analysis))
         }
         Level::Error if alarm == Some(AlarmRule::Suffering) => {
             let mean = at(analysis.window_mean_p()).map(|p| format!("{p:.3}")).unwrap_or_default();
@@ -175,17 +228,45 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
         level: level as u8,
         name: STATUS_NAME.to_owned(),
         message,
-        hardware_id: analysis.profile().robot.name.clone(),
+        hardware_id: hardware_id(&analysis.profile().robot.name),
         values,
     }
 }
 
-/// The array of tick `k`, stamped `stamp_ns` (the log time it is published at).
-pub fn diagnostic_array(analysis: &Analysis, k: usize, stamp_ns: u64) -> DiagnosticArray {
-    DiagnosticArray {
-        header: Header2 { stamp: ros_time(stamp_ns), frame_id: String::new() },
-        status: vec![diagnostic_status(analysis, k)],
+/// The status of vital `i` at tick `k`: WARN when its P(suffering | event) is at least
+/// [`VITAL_WARN_P`], else OK (also unobserved, or before its first P: a vital the robot cannot
+/// show is no fault of the robot's, and the health's status says when a tick cannot be judged).
+/// Its values: `signal`, `event`, `p` in the CSV's text.
+pub fn vital_status(analysis: &Analysis, i: usize, k: usize) -> DiagnosticStatus {
+    let vital = &registry()[i];
+    let view = analysis.vital(i);
+    let at = |series: &[Option<f64>]| series.get(k).copied().flatten();
+    let (signal, event, p) = (at(view.signal), at(view.event), at(view.p));
+    let (level, message) = match (analysis.observability(i), p) {
+        (Observability::Unobserved(why), _) => (Level::Ok, format!("not observed: {why}")),
+        (_, None) => (Level::Ok, "no P yet at this tick".to_owned()),
+        (_, Some(p)) if p >= VITAL_WARN_P => (Level::Warn, format!("suffering: P {p:.3}")),
+        (_, Some(p)) => (Level::Ok, format!("P {p:.3}")),
+    };
+    DiagnosticStatus {
+        level: level as u8,
+        name: format!("{STATUS_PREFIX}{}", vital.id()),
+        message,
+        hardware_id: hardware_id(&analysis.profile().robot.name),
+        values: vec![
+            KeyValue { key: "signal".into(), value: number_text(signal) },
+            KeyValue { key: "event".into(), value: number_text(event) },
+            KeyValue { key: "p".into(), value: number_text(p) },
+        ],
     }
+}
+
+/// The array of tick `k`, stamped `stamp_ns` (the log time it is published at): the health's
+/// status, then each vital's.
+pub fn diagnostic_array(analysis: &Analysis, k: usize, stamp_ns: u64) -> DiagnosticArray {
+    let mut status = vec![diagnostic_status(analysis, k)];
+    status.extend((0..registry().len()).map(|i| vital_status(analysis, i, k)));
+    DiagnosticArray { header: Header2 { stamp: ros_time(stamp_ns), frame_id: String::new() }, status }
 }
 
 #[cfg(test)]
@@ -194,7 +275,7 @@ mod tests {
 
     #[test]
     fn levels_follow_the_alarm_level_and_its_margin() {
-        let at = |h: f64| level(Some(h), None, -1.4, false);
+        let at = |h: f64| level(Some(h), None, -1.4, false, false);
         assert_eq!(at(-1.0), Level::Ok);
         assert_eq!(at(-1.2 + 1e-9), Level::Ok);
         assert_eq!(at(-1.2), Level::Warn);
@@ -203,9 +284,34 @@ mod tests {
         assert_eq!(at(-2.0), Level::Error);
         // The other alarm rule is an error whatever the health; no health or a silent input
         // cannot be judged.
-        assert_eq!(level(Some(-0.1), Some(AlarmRule::Suffering), -1.4, false), Level::Error);
-        assert_eq!(level(None, None, -1.4, false), Level::Stale);
-        assert_eq!(level(Some(-2.0), Some(AlarmRule::Health), -1.4, true), Level::Stale);
+        assert_eq!(level(Some(-0.1), Some(AlarmRule::Suffering), -1.4, false, false), Level::Error);
+        assert_eq!(level(None, None, -1.4, false, false), Level::Stale);
+        assert_eq!(level(Some(-2.0), Some(AlarmRule::Health), -1.4, true, false), Level::Stale);
+        // Warming up is OK (the aggregator would turn a STALE item into an ERROR group), but a
+        // silent input is still STALE.
+        assert_eq!(level(None, None, -1.4, false, true), Level::Ok);
+        assert_eq!(level(None, None, -1.4, true, true), Level::Stale);
+    }
+
+    /// The analyzer file shipped for the diagnostic aggregator groups exactly these statuses:
+    /// its prefix is theirs, and the status it expects is the health's.
+    #[test]
+    fn the_shipped_aggregator_analyzer_matches_every_status_name() {
+        let yaml: serde_yaml::Value =
+            serde_yaml::from_str(include_str!("../../deploy/ros2/diagnostic_aggregator.yaml"))
+                .unwrap_or_default();
+        let analyzer = &yaml["analyzers"]["ros__parameters"]["robot_vitals"];
+        assert_eq!(analyzer["type"].as_str(), Some("diagnostic_aggregator/GenericAnalyzer"));
+        assert_eq!(analyzer["find_and_remove_prefix"][0].as_str(), Some(STATUS_PREFIX));
+        assert_eq!(analyzer["expected"][0].as_str(), Some(STATUS_NAME));
+        assert!(STATUS_NAME.starts_with(STATUS_PREFIX));
+    }
+
+    #[test]
+    fn hardware_ids_are_slugs_of_the_robots_name() {
+        assert_eq!(hardware_id("Clearpath Husky A200"), "clearpath_husky_a200");
+        assert_eq!(hardware_id("  TurtleBot3 (Burger)! "), "turtlebot3_burger");
+        assert_eq!(hardware_id("äöü"), "robot");
     }
 
     #[test]
