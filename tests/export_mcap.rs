@@ -19,6 +19,7 @@ use robot_vitals::export::mcap::{DIAGNOSTICS_TOPIC, float_topics};
 use robot_vitals::inputs::Input;
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::RecordingInfo;
+use robot_vitals::vitals::REGISTRY;
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name)
@@ -85,8 +86,18 @@ fn csv_column(topic: &str) -> String {
     }
 }
 
-/// A decoded `diagnostic_msgs/msg/DiagnosticArray` with one status.
-#[derive(Debug)]
+/// One decoded `diagnostic_msgs/msg/DiagnosticStatus`.
+#[derive(Debug, Clone)]
+struct Status {
+    level: u8,
+    name: String,
+    message: String,
+    hardware_id: String,
+    values: Vec<(String, String)>,
+}
+
+/// A decoded `diagnostic_msgs/msg/DiagnosticArray`: the health's status (its fields here) and the
+/// statuses after it (the vitals').
 struct Diagnostic {
     stamp_ns: u64,
     frame_id: String,
@@ -95,6 +106,17 @@ struct Diagnostic {
     message: String,
     hardware_id: String,
     values: Vec<(String, String)>,
+    vitals: Vec<Status>,
+}
+
+fn decode_status(r: &mut CdrReader) -> Status {
+    let level = r.u8();
+    let name = r.string();
+    let message = r.string();
+    let hardware_id = r.string();
+    let n = r.u32();
+    let values = (0..n).map(|_| (r.string(), r.string())).collect();
+    Status { level, name, message, hardware_id, values }
 }
 
 fn decode_diagnostics(data: &[u8]) -> Diagnostic {
@@ -102,22 +124,20 @@ fn decode_diagnostics(data: &[u8]) -> Diagnostic {
     let sec = r.i32();
     let nanosec = r.u32();
     let frame_id = r.string();
-    assert_eq!(r.u32(), 1, "one status");
-    let level = r.u8();
-    let name = r.string();
-    let message = r.string();
-    let hardware_id = r.string();
     let n = r.u32();
-    let values = (0..n).map(|_| (r.string(), r.string())).collect();
+    assert_eq!(n as usize, 1 + REGISTRY.len(), "the health's status and one per vital");
+    let health = decode_status(&mut r);
+    let vitals = (1..n).map(|_| decode_status(&mut r)).collect();
     r.end();
     Diagnostic {
         stamp_ns: sec as u64 * 1_000_000_000 + u64::from(nanosec),
         frame_id,
-        level,
-        name,
-        message,
-        hardware_id,
-        values,
+        level: health.level,
+        name: health.name,
+        message: health.message,
+        hardware_id: health.hardware_id,
+        values: health.values,
+        vitals,
     }
 }
 
@@ -232,7 +252,22 @@ fn assert_equals_csv(analysis: &Analysis, messages: &[Read]) {
         assert_eq!(d.stamp_ns, *t, "diagnostics {k}: header stamp");
         assert_eq!(d.frame_id, "");
         assert_eq!(d.name, "robot_vitals: health");
-        assert_eq!(d.hardware_id, analysis.profile().robot.name);
+        // "Clearpath Husky A200" as a slug: no spaces in PlotJuggler's series paths.
+        assert_eq!(d.hardware_id, "clearpath_husky_a200");
+        for (vital, status) in REGISTRY.iter().zip(&d.vitals) {
+            assert_eq!(status.name, format!("robot_vitals: {}", vital.id()));
+            assert_eq!(status.hardware_id, "clearpath_husky_a200");
+            let cells: Vec<(String, String)> = ["signal", "event", "p"]
+                .iter()
+                .map(|stage| (stage.to_string(), csv.cell(&format!("{}.{stage}", vital.id()), k).to_owned()))
+                .collect();
+            assert_eq!(status.values, cells, "diagnostics {k}: {}", vital.id());
+            let expected = match csv.number(&format!("{}.p", vital.id()), k) {
+                Some(p) if p >= 0.5 => Level::Warn,
+                _ => Level::Ok,
+            };
+            assert_eq!(status.level, expected as u8, "diagnostics {k}: {}: {}", vital.id(), status.message);
+        }
         let values: BTreeMap<&str, &str> = d.values.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
         assert_eq!(values.len(), d.values.len(), "keys once each");
         for (column, cells) in &csv.columns {
@@ -243,7 +278,9 @@ fn assert_equals_csv(analysis: &Analysis, messages: &[Read]) {
         }
         assert_eq!(values.get("silent"), Some(&""), "diagnostics {k}: nothing silent in a sample");
         let expected = match (csv.number("health", k), csv.cell("alarm", k)) {
-            (None, _) => Level::Stale,
+            // The warm-up (no health yet in a sample): OK, saying so, not STALE (the aggregator
+            // would turn the whole group to ERROR).
+            (None, _) => Level::Ok,
             (Some(h), alarm) if !alarm.is_empty() || h <= alarm_below => Level::Error,
             (Some(h), _) if h <= alarm_below + 0.2 => Level::Warn,
             _ => Level::Ok,
@@ -258,8 +295,8 @@ fn assert_equals_csv(analysis: &Analysis, messages: &[Read]) {
     }
 }
 
-/// Ticks of `csv` picked by hand for each level: the first warm-up tick, the first above the
-/// warn margin, within it, and at or below the alarm.
+/// Ticks of `csv` picked by hand for each level: the first warm-up tick (OK, warming up), the
+/// first above the warn margin, within it, and at or below the alarm.
 fn hand_picked(analysis: &Analysis) -> [(usize, Level); 4] {
     let csv = Csv::of(analysis);
     let below = analysis.profile().health.alarm_below;
@@ -267,7 +304,7 @@ fn hand_picked(analysis: &Analysis) -> [(usize, Level); 4] {
         (0..csv.ticks).find(|k| csv.number("health", *k).is_some_and(f)).expect("the sample has such a tick")
     };
     [
-        (0, Level::Stale),
+        (0, Level::Ok),
         (first(&|h| h > below + 0.2), Level::Ok),
         (first(&|h| h > below && h <= below + 0.2), Level::Warn),
         (first(&|h| h <= below), Level::Error),
@@ -355,6 +392,8 @@ fn out_mcap_reads_back_through_both_readers_with_every_value_the_csv_s() {
     for (k, level) in hand_picked(&analysis) {
         assert_eq!(diags[k].1.level, level as u8, "tick {k}: {}", diags[k].1.message);
     }
+    let window = analysis.profile().health.window;
+    assert_eq!(diags[0].1.message, format!("warming up (1 of {window} ticks)"));
 }
 
 #[test]
@@ -386,7 +425,7 @@ fn with_input_copies_every_recorded_message_beside_the_same_analysis() {
 }
 
 #[test]
-fn with_input_keeps_a_ros_1_bag_s_payloads_and_message_definitions() {
+fn with_input_refuses_a_ros_1_bag_saying_why_and_the_analysis_alone_is_written() {
     use robot_vitals::recording::RosType;
     use robot_vitals::testkit::bag::{Options, write_messages};
     use robot_vitals::testkit::messages::{self as build, Ros1, Wire};
@@ -414,21 +453,96 @@ fn with_input_keeps_a_ros_1_bag_s_payloads_and_message_definitions() {
     }
     std::fs::write(&rec, write_messages(&messages, Schema::Real, &Options::new("none", 200)).unwrap())
         .unwrap();
+    // ROS 1 payloads in a `ros2` file would make `ros2 bag info` and `ros2 bag play` refuse it.
+    let out = dir.path().join("both.mcap");
+    let (code, stdout, stderr) = common::run(&[
+        "analyze".as_ref(),
+        rec.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--with-input".as_ref(),
+    ]);
+    assert_ne!(code, 0, "{stdout}{stderr}");
+    assert!(stderr.contains("ROS 1 messages") && stderr.contains("/odometry/filtered"), "{stderr}");
+    assert!(!out.exists(), "no half-written file");
+    // Without --with-input the analysis is exported, every channel ROS 2.
+    analyze(&[rec.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let (profile, _, channels) = read_with_mcap_crate(&out);
+    assert_eq!(profile, "ros2");
+    assert!(channels.values().all(|(encoding, schema, _)| encoding == "cdr" && schema.ends_with(" ros2msg")));
+}
+
+/// Every channel as rosbag2 (Jazzy) writes one and needs one to read it: a `ros2msg` schema, and
+/// the metadata keys `offered_qos_profiles` (a YAML list of profiles in version 9's layout) and
+/// `topic_type_hash` (the type's RIHS01, as the ROS packages publish it); the file a `rosbag2`
+/// metadata record naming the distribution.
+#[test]
+fn every_channel_has_a_schema_and_rosbag2s_two_metadata_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = sample("laser_noise.mcap");
     let out = dir.path().join("both.mcap");
     analyze(&[rec.as_os_str(), "--out".as_ref(), out.as_os_str(), "--with-input".as_ref()]);
-    let (profile, by_mcap, channels) = read_with_mcap_crate(&out);
-    // Not all CDR: no `ros2` profile.
-    assert_eq!(profile, "");
-    let (encoding, schema, data) = &channels["/odometry/filtered"];
-    assert_eq!((encoding.as_str(), schema.as_str()), ("ros1", "nav_msgs/Odometry ros1msg"));
-    assert_eq!(String::from_utf8(data.clone()).unwrap(), build::definition(RosType::Odometry));
-    let copied: Vec<Read> = by_mcap
-        .iter()
-        .filter(|(t, _, _)| !t.starts_with("/robot_vitals") && t != DIAGNOSTICS_TOPIC)
-        .cloned()
+    let bytes = std::fs::read(&out).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let published: BTreeMap<&str, &str> = [
+        ("std_msgs/msg/Float64", "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a"),
+        (
+            "diagnostic_msgs/msg/DiagnosticArray",
+            "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e",
+        ),
+        ("nav_msgs/msg/Odometry", "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0"),
+        ("sensor_msgs/msg/Imu", "RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b"),
+        (
+            "sensor_msgs/msg/LaserScan",
+            "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828",
+        ),
+        (
+            "geometry_msgs/msg/PoseStamped",
+            "RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8",
+        ),
+    ]
+    .into_iter()
+    .collect();
+    assert!(summary.channels.len() > 20, "the analysis's topics and the recording's");
+    for channel in summary.channels.values() {
+        let schema = channel.schema.as_ref().unwrap_or_else(|| panic!("{}: no schema", channel.topic));
+        assert_eq!(schema.encoding, "ros2msg", "{}", channel.topic);
+        assert_eq!(channel.message_encoding, "cdr", "{}", channel.topic);
+        assert_eq!(
+            channel.metadata.get("topic_type_hash").map(String::as_str),
+            Some(published[schema.name.as_str()]),
+            "{}",
+            channel.topic
+        );
+        let qos = channel.metadata.get("offered_qos_profiles").expect("offered_qos_profiles");
+        let profiles: Vec<BTreeMap<String, serde_yaml::Value>> =
+            serde_yaml::from_str(qos).expect("a YAML list");
+        assert_eq!(profiles.len(), 1, "{qos}");
+        let p = &profiles[0];
+        for (key, value) in [
+            ("history", "keep_last"),
+            ("reliability", "reliable"),
+            ("durability", "volatile"),
+            ("liveliness", "automatic"),
+        ] {
+            assert_eq!(p[key].as_str(), Some(value), "{key}: {qos}");
+        }
+        for key in ["deadline", "lifespan", "liveliness_lease_duration"] {
+            assert_eq!(p[key]["sec"].as_u64(), Some(9_223_372_036), "{key}: {qos}");
+            assert_eq!(p[key]["nsec"].as_u64(), Some(854_775_807), "{key}: {qos}");
+        }
+        assert_eq!(p["avoid_ros_namespace_conventions"].as_bool(), Some(false));
+    }
+    let metadata: Vec<mcap::records::Metadata> = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .filter_map(|r| match r.unwrap() {
+            mcap::records::Record::Metadata(m) => Some(m),
+            _ => None,
+        })
         .collect();
-    let input: Vec<Read> = messages.into_iter().map(|m| (m.topic, m.t_ns, m.data)).collect();
-    assert_eq!(sorted(copied), sorted(input));
+    assert_eq!(metadata.len(), 1);
+    assert_eq!(metadata[0].name, "rosbag2");
+    assert_eq!(metadata[0].metadata.get("ROS_DISTRO").map(String::as_str), Some("jazzy"));
 }
 
 #[test]

@@ -17,13 +17,16 @@
 //! Messages go out in log-time order as they are made, so memory stays bounded.
 //!
 //! With [`McapOptions::with_input`] every topic of the recording is copied in too, interleaved
-//! in log-time order, so that one file shows the robot and its vitals: each message's bytes as
-//! recorded, in its recorded encoding (ROS 1 payloads stay `ros1`), under the schema the
-//! recording gives it (an MCAP schema, a bag's message definition), or this tool's own `ros2msg`
-//! schema for a CDR type it knows, or else none (such topics are listed in [`Written::notes`]). A
-//! copied message's publish time is its log time and its sequence is renumbered per channel: the
-//! reader API does not carry them. A recording topic named like one of the export's is not
-//! copied. The header's profile is `ros2` unless a copied topic is not CDR.
+//! in log-time order, so that one file shows the robot and its vitals: each message's CDR bytes
+//! as recorded, under the schema the recording gives it, or this tool's own `ros2msg` schema for
+//! a type it knows, with rosbag2's channel metadata: the recording's own (its offered QoS and
+//! type hash, [`super::source_metadata`]) where it has them, else the type's RIHS01 hash where
+//! this tool knows the type (empty otherwise) and the default offered QoS. A topic with no
+//! schema at all is not copied (listed in
+//! [`Written::notes`]): the file is `ros2`, and rosbag2 refuses a channel without one; a
+//! recording of ROS 1 messages is refused ([`ExportError::Ros1Input`]). A copied message's
+//! publish time is its log time and its sequence is renumbered per channel. A recording topic
+//! named like one of the export's is not copied.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -77,6 +80,17 @@ pub enum ExportError {
     /// The recording could not be read again to copy its messages.
     #[error("copying the recording's messages: {0}")]
     Recording(RecordingError),
+    /// `--with-input` on a recording whose messages are not CDR (a ROS 1 bag).
+    #[error(
+        "--with-input: {} hold ROS 1 messages, which a ROS 2 MCAP file cannot carry \
+         (`ros2 bag info` and `ros2 bag play` would refuse it); export without --with-input, \
+         or convert the bag to ROS 2 first (e.g. `rosbags-convert`)",
+        topics.join(", ")
+    )]
+    Ros1Input {
+        /// The topics that are not CDR.
+        topics: Vec<String>,
+    },
 }
 
 /// The Float64 topics and the series each carries, in the order their channels are written.
@@ -145,6 +159,14 @@ impl AnalysisStream<'_> {
     }
 }
 
+/// A ROS 2 type name with its `msg` part (`nav_msgs/Odometry` → `nav_msgs/msg/Odometry`).
+fn full_type_name(name: &str) -> String {
+    match name.split('/').collect::<Vec<_>>()[..] {
+        [package, type_name] => format!("{package}/msg/{type_name}"),
+        _ => name.to_owned(),
+    }
+}
+
 /// Writes `analysis` (of the recording `info`) to `path` as MCAP (see the module doc).
 pub fn write(
     analysis: &Analysis,
@@ -163,6 +185,7 @@ pub fn write(
     let mut written = Written::default();
     // The recording's topics to copy, and the schema each is copied under.
     let mut copies = Vec::new();
+    let mut ros1 = Vec::new();
     if let Some(source) = &source {
         for topic in &source.info().topics {
             if ours.iter().any(|t| recording::same_topic(t, &topic.name)) {
@@ -180,26 +203,48 @@ pub fn write(
                     data: text.into_bytes(),
                 })
             });
-            if schema.is_none() {
+            if topic.encoding != "cdr" {
+                ros1.push(topic.name.clone());
+                continue;
+            }
+            let Some(schema) = schema else {
                 written.notes.push(format!(
-                    "{}: copied without a schema (the recording gives none for {})",
+                    "{}: not copied: the recording gives no schema for {} (rosbag2 refuses a channel without one)",
                     topic.name, topic.type_name
                 ));
-            }
+                continue;
+            };
             copies.push((topic.clone(), schema));
         }
     }
-    let all_cdr = copies.iter().all(|(t, _)| t.encoding == "cdr");
+    if !ros1.is_empty() {
+        return Err(ExportError::Ros1Input { topics: ros1 });
+    }
     let library = concat!("robot-vitals ", env!("CARGO_PKG_VERSION"), " analyze");
-    let mut out = McapWriter::create(path, if all_cdr { "ros2" } else { "" }, library)?;
+    let mut out = McapWriter::create(path, "ros2", library)?;
     let diagnostics = out.add_ros2_channel(DIAGNOSTICS_TOPIC, DIAGNOSTIC_ARRAY)?;
     let mut series = Vec::with_capacity(floats.len());
     for (topic, key) in &floats {
         series.push((out.add_ros2_channel(topic, FLOAT64)?, key.values(analysis)));
     }
     let mut channels: HashMap<String, u16> = HashMap::new();
+    let recorded = if copies.is_empty() { HashMap::new() } else { super::source_metadata::read(info) };
     for (topic, schema) in &copies {
-        channels.insert(topic.name.clone(), out.add_channel(&topic.name, &topic.encoding, schema.as_ref())?);
+        // The recording's own hash and QoS where it has them, else this tool's hash of the type
+        // and the default offer.
+        let own = recorded.get(&topic.name).cloned().unwrap_or_default();
+        let hash = own
+            .type_hash
+            .or_else(|| super::type_hash::rihs01(&full_type_name(&topic.type_name)))
+            .unwrap_or_default();
+        let mut metadata = super::writer::ros2_metadata(&hash);
+        if let Some(qos) = own.offered_qos_profiles {
+            metadata.insert("offered_qos_profiles".to_owned(), qos);
+        }
+        channels.insert(
+            topic.name.clone(),
+            out.add_channel(&topic.name, &topic.encoding, Some(schema), &metadata)?,
+        );
     }
     written.topics = 1 + floats.len() + copies.len();
     let mut stream =

@@ -117,7 +117,8 @@ fn individual_description(type_name: &str, fields: &[Field]) -> Option<String> {
 /// The type description of `ros2_name` (`nav_msgs/msg/Odometry`) as the JSON text rosidl hashes;
 /// `None` for a type [`super::schema`] does not define (or one of its dependencies).
 pub fn hashable_description(ros2_name: &str) -> Option<String> {
-    let own = |name: &str| -> Option<Vec<Field>> { fields(schema::own_definition(&name.replace("/msg/", "/"))?) };
+    let own =
+        |name: &str| -> Option<Vec<Field>> { fields(schema::own_definition(&name.replace("/msg/", "/"))?) };
     let top = own(ros2_name)?;
     let mut referenced: std::collections::BTreeMap<String, Vec<Field>> = std::collections::BTreeMap::new();
     let mut queue: Vec<String> = top.iter().map(|f| f.nested.clone()).filter(|n| !n.is_empty()).collect();
@@ -153,7 +154,10 @@ mod tests {
     /// The hashes the ROS 2 Jazzy message packages publish (their generated
     /// `get_type_hash`, what `ros2 topic info -v` prints), copied from there: not computed here.
     const PUBLISHED: [(&str, &str); 8] = [
-        ("builtin_interfaces/msg/Time", "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197"),
+        (
+            "builtin_interfaces/msg/Time",
+            "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",
+        ),
         ("std_msgs/msg/Float64", "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a"),
         (
             "diagnostic_msgs/msg/DiagnosticArray",
@@ -161,7 +165,10 @@ mod tests {
         ),
         ("nav_msgs/msg/Odometry", "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0"),
         ("sensor_msgs/msg/Imu", "RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b"),
-        ("sensor_msgs/msg/LaserScan", "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828"),
+        (
+            "sensor_msgs/msg/LaserScan",
+            "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828",
+        ),
         (
             "geometry_msgs/msg/PoseStamped",
             "RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8",
@@ -197,7 +204,8 @@ mod tests {
         assert!(status.contains("{\"name\": \"level\", \"type\": {\"type_id\": 16,"), "{status}");
         assert!(status.contains("{\"name\": \"values\", \"type\": {\"type_id\": 145, \"capacity\": 0, \"string_capacity\": 0, \"nested_type_name\": \"diagnostic_msgs/msg/KeyValue\"}}"));
         // Referenced types sorted by name, each once.
-        let order: Vec<&str> = status.match_indices("{\"type_name\": \"").map(|(i, _)| &status[i + 15..i + 40]).collect();
+        let order: Vec<&str> =
+            status.match_indices("{\"type_name\": \"").map(|(i, _)| &status[i + 15..i + 40]).collect();
         assert_eq!(order.len(), 5, "{order:?}");
         assert!(rihs01("std_msgs/msg/String").is_none());
     }

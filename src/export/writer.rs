@@ -2,7 +2,9 @@
 //! then a summary with the schemas, channels, chunk indexes and statistics, so that a reader
 //! can seek by time and list the topics without reading the messages. Messages are written as
 //! they come, so memory stays bounded for a recording of any length; each channel numbers its
-//! own messages (the MCAP `sequence`) from 0.
+//! own messages (the MCAP `sequence`) from 0. A ROS 2 channel carries rosbag2's two metadata keys
+//! (`offered_qos_profiles`, `topic_type_hash`), and a `ros2` file the `rosbag2` metadata record,
+//! so that `ros2 bag info` and `ros2 bag play` take the file as one of their own.
 //!
 //! The simulator and the analysis export write through this; the test kit has its own writer
 //! (src/testkit/mcap.rs), which takes the layout options from each test.
@@ -14,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::schema;
+use super::{schema, type_hash};
 use crate::recording::TopicSchema;
 use crate::recording::messages::encode_cdr;
 
@@ -42,6 +44,38 @@ pub enum WriteError {
     NoSchema(String),
 }
 
+/// The ROS distribution whose rosbag2 layout the files follow (metadata version 9).
+pub const ROS_DISTRO: &str = "jazzy";
+
+/// What a channel's `offered_qos_profiles` says when the publisher's own offer is not known:
+/// one profile as rosbag2 (Jazzy, metadata version 9) serialises it, reliable, volatile,
+/// keep-last 10, infinite durations (`RMW_DURATION_INFINITE`), automatic liveliness. `ros2 bag
+/// play` offers it again (with its own history depth).
+pub const DEFAULT_OFFERED_QOS: &str = "- history: keep_last
+  depth: 10
+  reliability: reliable
+  durability: volatile
+  deadline:
+    sec: 9223372036
+    nsec: 854775807
+  lifespan:
+    sec: 9223372036
+    nsec: 854775807
+  liveliness: automatic
+  liveliness_lease_duration:
+    sec: 9223372036
+    nsec: 854775807
+  avoid_ros_namespace_conventions: false";
+
+/// The channel metadata rosbag2 writes and reads (Jazzy): `offered_qos_profiles`
+/// ([`DEFAULT_OFFERED_QOS`]) and `topic_type_hash` (RIHS01, empty when unknown).
+pub fn ros2_metadata(type_hash: &str) -> BTreeMap<String, String> {
+    BTreeMap::from([
+        ("offered_qos_profiles".to_owned(), DEFAULT_OFFERED_QOS.to_owned()),
+        ("topic_type_hash".to_owned(), type_hash.to_owned()),
+    ])
+}
+
 /// An MCAP file being written.
 pub struct McapWriter {
     writer: mcap::Writer<BufWriter<File>>,
@@ -54,7 +88,8 @@ pub struct McapWriter {
 
 impl McapWriter {
     /// Creates `path` and writes the header: MCAP `profile` (`ros2` when every channel is CDR
-    /// with `ros2msg` schemas) and `library` (who wrote it).
+    /// with `ros2msg` schemas; then the `rosbag2` metadata record too) and `library` (who
+    /// wrote it).
     pub fn create(path: &Path, profile: &str, library: &str) -> Result<Self, WriteError> {
         let file = File::create(path).map_err(|source| WriteError::Io { path: path.to_owned(), source })?;
         let options = mcap::WriteOptions::new()
@@ -67,7 +102,12 @@ impl McapWriter {
         let writer = options
             .create(BufWriter::new(file))
             .map_err(|source| WriteError::Mcap { path: path.to_owned(), source })?;
-        Ok(Self { writer, path: path.to_owned(), sequence: BTreeMap::new(), messages: 0, last_time_ns: 0 })
+        let mut out =
+            Self { writer, path: path.to_owned(), sequence: BTreeMap::new(), messages: 0, last_time_ns: 0 };
+        if profile == "ros2" {
+            out.write_rosbag2_record()?;
+        }
+        Ok(out)
     }
 
     fn mcap_err(&self) -> impl FnOnce(mcap::McapError) -> WriteError + use<> {
@@ -76,35 +116,44 @@ impl McapWriter {
     }
 
     /// Adds a channel on `topic` with CDR payloads of the ROS 2 type `type_name`
-    /// (`std_msgs/msg/Float64`), its `ros2msg` schema (dependencies embedded) from [`schema`].
+    /// (`std_msgs/msg/Float64`), its `ros2msg` schema (dependencies embedded) from [`schema`]
+    /// and rosbag2's channel metadata ([`ros2_metadata`]).
     pub fn add_ros2_channel(&mut self, topic: &str, type_name: &str) -> Result<u16, WriteError> {
         let text = schema::ros2msg(type_name).ok_or_else(|| WriteError::NoSchema(type_name.to_owned()))?;
         let schema =
             TopicSchema { name: type_name.to_owned(), encoding: "ros2msg".into(), data: text.into_bytes() };
-        self.add_channel(topic, "cdr", Some(&schema))
+        let metadata = ros2_metadata(type_hash::rihs01(type_name).as_deref().unwrap_or(""));
+        self.add_channel(topic, "cdr", Some(&schema), &metadata)
     }
 
-    /// Adds a channel on `topic` with payloads in `message_encoding`, and its schema when there is
-    /// one (a schema is written once however many channels share it).
+    /// Adds a channel on `topic` with payloads in `message_encoding`, its schema when there is
+    /// one (a schema is written once however many channels share it) and `metadata`.
     pub fn add_channel(
         &mut self,
         topic: &str,
         message_encoding: &str,
         schema: Option<&TopicSchema>,
+        metadata: &BTreeMap<String, String>,
     ) -> Result<u16, WriteError> {
         let schema_id = match schema {
             Some(s) => self.writer.add_schema(&s.name, &s.encoding, &s.data).map_err(self.mcap_err())?,
-            // Schema id 0: the channel has no schema (MCAP's convention).
+            // Schema id 0: the channel has no schema (MCAP's convention; not in a `ros2` file).
             None => 0,
         };
-        // No `offered_qos_profiles`: its YAML layout differs between rosbag2 releases, and
-        // without it `ros2 bag play` offers its default QoS on every release.
-        let id = self
-            .writer
-            .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
-            .map_err(self.mcap_err())?;
+        let id =
+            self.writer.add_channel(schema_id, topic, message_encoding, metadata).map_err(self.mcap_err())?;
         self.sequence.entry(id).or_insert(0);
         Ok(id)
+    }
+
+    /// Writes the `rosbag2` metadata record `ros2 bag record` writes (`ROS_DISTRO`): rosbag2
+    /// reads the channels' `offered_qos_profiles` in the layout of the distribution it names.
+    fn write_rosbag2_record(&mut self) -> Result<(), WriteError> {
+        let metadata = mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([("ROS_DISTRO".to_owned(), ROS_DISTRO.to_owned())]),
+        };
+        self.writer.write_metadata(&metadata).map_err(self.mcap_err())
     }
 
     /// Writes `data` on `channel` (an id from this writer) with log and publish time `time_ns`.

@@ -39,12 +39,9 @@ impl Recorder {
         let channel = match self.channels.get(&key) {
             Some(c) => *c,
             None => {
-                let c = match self.writer.add_ros2_channel(topic, ty.ros2_name()) {
-                    Ok(c) => c,
-                    // A type with no schema here is still written, with none (MCAP's schema 0).
-                    Err(WriteError::NoSchema(_)) => self.writer.add_channel(topic, "cdr", None)?,
-                    Err(e) => return Err(e),
-                };
+                // Every type the sampler takes has a schema here: a `ros2` file holds no
+                // channel without one (`ros2 bag info` refuses such a file).
+                let c = self.writer.add_ros2_channel(topic, ty.ros2_name())?;
                 self.channels.insert(key, c);
                 c
             }
