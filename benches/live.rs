@@ -92,7 +92,9 @@ fn through_zenoh(profile: &Profile, all: &[Message]) {
         .iter()
         .map(|(t, ty)| keys::publication(keys::KeyFormat::RmwZenoh, 0, t, ty))
         .collect();
-    let mut outbox = Outbox::declare(&monitor, &keys, true).expect("publishers");
+    // With rmw_zenoh's attachment, as the monitor publishes: a GID per publisher.
+    let gids: Vec<[u8; 16]> = keys.iter().map(|k| robot_vitals::live::graph::gid(k)).collect();
+    let mut outbox = Outbox::declare(&monitor, &keys, &gids).expect("publishers");
     let (tx, rx) = channel::<Instant>();
     let _sub = robot
         .declare_subscriber(keys[1].clone())

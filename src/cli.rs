@@ -313,13 +313,24 @@ pub struct TopicUsage(crate::mapping::MappingError);
 #[cfg(feature = "live")]
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct LiveArgs {
-    /// The robot's Zenoh router (or bridge) to connect to; repeat for several
+    /// The robot's Zenoh router (or bridge) to connect to, `tcp/HOST:7447`; repeat for several
     /// [default: tcp/localhost:7447].
     #[arg(long, value_name = "ENDPOINT")]
     pub connect: Vec<String>,
-    /// A Zenoh configuration file (JSON5) instead of a peer that connects to --connect.
+    /// `client` of the router (from a laptop: works whatever the router forwards between peers)
+    /// or `peer` beside the robot's nodes, listening on loopback as rmw_zenoh's nodes do (on the
+    /// robot) [default: client].
+    #[arg(long, value_enum, conflicts_with = "zenoh_config")]
+    pub mode: Option<crate::live::Mode>,
+    /// A Zenoh configuration file (JSON5) instead of a session that connects to --connect.
     #[arg(long, value_name = "FILE", conflicts_with = "connect")]
     pub zenoh_config: Option<PathBuf>,
+    /// The monitor's node name in the ROS graph (`ros2 node list`) [default: robot_vitals].
+    #[arg(long, value_name = "NAME", value_parser = crate::live::graph::node_name)]
+    pub node_name: Option<String>,
+    /// The node's namespace [default: /].
+    #[arg(long, value_name = "NAMESPACE", value_parser = crate::live::graph::namespace)]
+    pub namespace: Option<String>,
     /// How topics are named on Zenoh: `rmw_zenoh` (<domain>/<topic>/<type>/<hash>) or
     /// `ros2dds` (zenoh-bridge-ros2dds: the topic name alone) [default: rmw_zenoh].
     #[arg(long, value_enum)]
@@ -346,7 +357,10 @@ impl LiveArgs {
     /// Whether any of these flags was given (`tune` takes them only with `--live`).
     pub fn any(&self) -> bool {
         !self.connect.is_empty()
+            || self.mode.is_some()
             || self.zenoh_config.is_some()
+            || self.node_name.is_some()
+            || self.namespace.is_some()
             || self.key_format.is_some()
             || self.domain.is_some()
             || self.stamps.is_some()
@@ -367,7 +381,13 @@ impl LiveArgs {
     pub fn describe(&self) -> String {
         match &self.zenoh_config {
             Some(path) => format!("Zenoh configuration {}", path.display()),
-            None => format!("Zenoh {}", self.endpoints().join(", ")),
+            None => {
+                let mode = match self.mode.unwrap_or_default() {
+                    crate::live::Mode::Client => "a client of",
+                    crate::live::Mode::Peer => "a peer connected to",
+                };
+                format!("Zenoh, {mode} {}", self.endpoints().join(", "))
+            }
         }
     }
 
@@ -381,9 +401,18 @@ impl LiveArgs {
         crate::live::MonitorOptions {
             profile,
             connection: crate::live::Connection {
+                mode: self.mode.unwrap_or_default(),
                 connect: self.endpoints(),
                 listen: Vec::new(),
                 config: self.zenoh_config.clone(),
+            },
+            node: crate::live::Node {
+                name: self
+                    .node_name
+                    .clone()
+                    .unwrap_or_else(|| crate::live::graph::DEFAULT_NODE_NAME.to_owned()),
+                namespace: self.namespace.clone().unwrap_or_else(|| "/".to_owned()),
+                ..crate::live::Node::default()
             },
             key_format: self.key_format.unwrap_or_default(),
             domain: self

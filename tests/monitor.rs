@@ -121,12 +121,13 @@ fn a_header_stamp_far_ahead_is_refused_rather_than_leapt_to() {
     let sec = i32::from_le_bytes(ahead[4..8].try_into().unwrap()) + 86_400;
     ahead[4..8].copy_from_slice(&sec.to_le_bytes());
     let step = live.offer(topic, Some(&keys_type(*ty)), *t, &ahead);
-    assert!(step.ticks.is_empty() && step.message.is_none());
+    assert!(step.ticks.is_empty() && step.messages.is_empty());
     assert_eq!(live.analysis().ticks().len(), ticks, "the grid did not leap");
     assert_eq!(live.stats().undecodable, 1);
     assert!(live.take_warnings().iter().any(|w| w.contains("ahead of the stream's time")));
-    // And the stream goes on.
+    // And the stream goes on (the messages held for reordering sampled at the end).
     live.offer(topic, Some(&keys_type(*ty)), *t, data);
+    live.finish();
     assert_eq!(live.stats().used, 501);
 }
 
@@ -226,7 +227,8 @@ fn observe(session: &zenoh::Session) -> (Received, Vec<zenoh::pubsub::Subscriber
     (got, subs)
 }
 
-/// A `diagnostic_msgs/msg/DiagnosticArray` with one status.
+/// A `diagnostic_msgs/msg/DiagnosticArray`: its health status (the vitals' are checked for
+/// their layout as it is decoded).
 #[derive(Debug)]
 struct Diagnostic {
     stamp_ns: u64,
@@ -242,13 +244,30 @@ fn decode_diagnostics(data: &[u8]) -> Diagnostic {
     let sec = r.i32();
     let nanosec = r.u32();
     assert_eq!(r.string(), "", "no frame");
-    assert_eq!(r.u32(), 1, "one status");
+    let statuses = r.u32();
+    assert_eq!(
+        statuses as usize,
+        1 + robot_vitals::vitals::REGISTRY.len(),
+        "the health's status, then the vitals'"
+    );
     let level = r.u8();
     let name = r.string();
     let message = r.string();
     let hardware_id = r.string();
     let n = r.u32();
     let values = (0..n).map(|_| (r.string(), r.string())).collect();
+    // The vitals' statuses: each named after its vital, with its signal, event and P.
+    for vital in robot_vitals::vitals::REGISTRY.iter() {
+        r.u8();
+        assert_eq!(r.string(), format!("robot_vitals: {}", vital.id()));
+        r.string();
+        assert_eq!(r.string(), hardware_id);
+        assert_eq!(r.u32(), 3);
+        for key in ["signal", "event", "p"] {
+            assert_eq!(r.string(), key);
+            r.string();
+        }
+    }
     r.end();
     Diagnostic {
         stamp_ns: sec as u64 * 1_000_000_000 + u64::from(nanosec),
@@ -345,7 +364,7 @@ fn a_recording_published_at_20x_over_zenoh_gives_analyzes_numbers_tick_by_tick()
     for (k, (row, d)) in offline_rows.iter().zip(&diagnostics).enumerate() {
         assert_eq!(d.stamp_ns, start_ns + k as u64 * 1_000_000_000, "array {k} is stamped on the 1 Hz grid");
         assert_eq!(d.name, "robot_vitals: health");
-        assert_eq!(d.hardware_id, husky().robot.name);
+        assert_eq!(d.hardware_id, "clearpath_husky_a200");
         for (column, cell) in row {
             if column == "time_s" {
                 continue;
@@ -353,7 +372,8 @@ fn a_recording_published_at_20x_over_zenoh_gives_analyzes_numbers_tick_by_tick()
             assert_eq!(d.values.get(column), Some(cell), "tick {k}, {column}");
         }
         let expected_level = match row["health"].parse::<f64>() {
-            Err(_) => 3,
+            // The warm-up: OK, saying so (a STALE item would turn the aggregator's group ERROR).
+            Err(_) => 0,
             Ok(_) if !row["alarm"].is_empty() => 2,
             Ok(h) if h <= -1.4 => 2,
             Ok(h) if h <= -1.2 => 1,

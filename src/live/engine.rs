@@ -9,6 +9,11 @@
 //! message completes ticks too ([`LiveSession::advance`]): a robot gone silent still has ticks,
 //! on which its inputs are silent and the diagnostics STALE.
 //!
+//! With header stamps a message is held until the newest stamp is [`REORDER_WINDOW_NS`] past
+//! its own and it has waited [`REORDER_WAIT_NS`], and the held ones are sampled in stamp order: a robot's nodes publish from
+//! sessions of their own, so that messages of different topics arrive out of order, and the
+//! same messages must give the same ticks however they were interleaved on the way.
+//!
 //! Each step says which ticks are new and which diagnostics are due: one array a second of the
 //! stream's time from tick 0, carrying the latest tick at or before it, as the MCAP export
 //! writes them ([`crate::export::mcap`]).
@@ -43,6 +48,27 @@ pub const WARNING_INTERVAL_NS: u64 = 5_000_000_000;
 /// when no message does, nanoseconds: a message stamped before a tick that arrives within this
 /// is still sampled in it.
 pub const HEADER_LATENESS_NS: u64 = 1_000_000_000;
+
+/// With header stamps, how long a message waits, ns of the stream's time, for the older ones of
+/// other topics before it is sampled: a robot's nodes publish from sessions (processes) of their
+/// own, so messages of different topics arrive out of their stamps' order, and a tick sampled
+/// on the first message past it would miss one stamped before it that comes a moment later.
+/// Messages are sampled in stamp order once the newest stamp is this far past theirs (or the
+/// clock is, [`LiveSession::advance`]) and they have waited [`REORDER_WAIT_NS`]; the clock never
+/// completes a tick a held message belongs to.
+pub const REORDER_WINDOW_NS: u64 = HEADER_LATENESS_NS;
+
+/// With header stamps, how long a message waits at least, ns of the wall clock, before it is
+/// sampled: the skew between the robot's sessions is a matter of the wall clock (a loaded
+/// machine, a busy link), which a stream played faster than real time shrinks in stamp time.
+pub const REORDER_WAIT_NS: u64 = 1_000_000_000;
+
+/// Messages held for reordering at most; past it (a burst, or a stream far behind its stamps)
+/// the oldest are sampled at once.
+pub const MAX_HELD: usize = 65_536;
+
+/// Payload bytes held for reordering at most, as [`MAX_HELD`].
+pub const MAX_HELD_BYTES: usize = 64 * 1024 * 1024;
 
 /// With header stamps, how far ahead of the stream's time (the clock less the latest message's
 /// delay) a stamp may be, nanoseconds; one further is refused.
@@ -87,9 +113,47 @@ pub struct Step {
     pub ticks: Range<usize>,
     /// The diagnostics due: (publish time on the stream's clock, ns; the tick it carries).
     pub diagnostics: Vec<(u64, usize)>,
-    /// The message offered, when it reached the sampler (whether or not it decoded): the type
-    /// and the log time it was taken as. What `--record` writes.
-    pub message: Option<(RosType, u64)>,
+    /// The messages that reached the sampler in this step (whether or not they decoded), in the
+    /// order sampled: what `--record` writes. With header stamps they are the held ones whose
+    /// turn came ([`REORDER_WINDOW_NS`]), not necessarily the one just offered.
+    pub messages: Vec<Sampled>,
+}
+
+/// A message as it reached the sampler.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Sampled {
+    /// Its topic, as the profile names it.
+    pub topic: String,
+    /// Its type.
+    pub ty: RosType,
+    /// The log time it was taken as, ns.
+    pub time_ns: u64,
+    /// Its CDR payload.
+    pub payload: Vec<u8>,
+}
+
+/// A message waiting for its turn (header stamps): ordered by stamp, then by arrival.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Held {
+    time_ns: u64,
+    arrival: u64,
+    index: usize,
+    ty: RosType,
+    receive_ns: u64,
+    payload: Vec<u8>,
+}
+
+impl Ord for Held {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        // Reversed: `BinaryHeap` is a max-heap, and the oldest goes first.
+        (other.time_ns, other.arrival).cmp(&(self.time_ns, self.arrival))
+    }
+}
+
+impl PartialOrd for Held {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
 }
 
 /// The kinds of warning, each rate-limited per topic.
@@ -142,6 +206,11 @@ pub struct LiveSession {
     offset_ns: Option<i128>,
     /// Stream time of the latest sampled message.
     last_message_ns: Option<u64>,
+    /// With header stamps, the messages waiting for their turn, and the newest stamp offered.
+    held: std::collections::BinaryHeap<Held>,
+    held_bytes: usize,
+    newest_ns: Option<u64>,
+    arrivals: u64,
     next_diagnostics: u64,
     stats: Stats,
     warnings: Warnings,
@@ -160,6 +229,10 @@ impl LiveSession {
             topics,
             offset_ns: None,
             last_message_ns: None,
+            held: std::collections::BinaryHeap::new(),
+            held_bytes: 0,
+            newest_ns: None,
+            arrivals: 0,
             next_diagnostics: 0,
             stats: Stats::default(),
             warnings: Warnings::default(),
@@ -169,6 +242,11 @@ impl LiveSession {
     /// The profile's topics the session samples, as the profile names them.
     pub fn topics(&self) -> &[String] {
         &self.topics
+    }
+
+    /// The type `topic` (a profile topic) is read as when its key names none: its first role's.
+    pub fn default_type(&self, topic: &str) -> Option<RosType> {
+        self.sampler.default_type(topic)
     }
 
     /// The analysis so far: open-ended (it goes on past T_comp, see
@@ -261,9 +339,61 @@ impl LiveSession {
             },
         };
         let before = self.analysis.ticks().len();
+        let mut sampled = Vec::new();
+        match self.stamps {
+            Stamps::Receive => self.sample(index, ty, t_ns, receive_ns, payload.to_vec(), &mut sampled),
+            Stamps::Header => {
+                self.arrivals += 1;
+                self.held_bytes += payload.len();
+                self.held.push(Held {
+                    time_ns: t_ns,
+                    arrival: self.arrivals,
+                    index,
+                    ty,
+                    receive_ns,
+                    payload: payload.to_vec(),
+                });
+                let newest = self.newest_ns.map_or(t_ns, |n| n.max(t_ns));
+                self.newest_ns = Some(newest);
+                self.release(newest.saturating_sub(REORDER_WINDOW_NS), receive_ns, &mut sampled);
+            }
+        }
+        let mut step = self.step_from(before);
+        step.messages = sampled;
+        step
+    }
+
+    /// Samples, oldest first, the held messages stamped at or before `until_ns` that were
+    /// received [`REORDER_WAIT_NS`] before `now_ns` (the wall clock), and the oldest past the
+    /// holding limits.
+    fn release(&mut self, until_ns: u64, now_ns: u64, sampled: &mut Vec<Sampled>) {
+        while let Some(oldest) = self.held.peek() {
+            let over = self.held.len() > MAX_HELD || self.held_bytes > MAX_HELD_BYTES;
+            let due =
+                oldest.time_ns <= until_ns && oldest.receive_ns.saturating_add(REORDER_WAIT_NS) <= now_ns;
+            if !due && !over {
+                break;
+            }
+            let Some(h) = self.held.pop() else { break };
+            self.held_bytes = self.held_bytes.saturating_sub(h.payload.len());
+            self.sample(h.index, h.ty, h.time_ns, h.receive_ns, h.payload, sampled);
+        }
+    }
+
+    /// Hands one message to the sampler and counts what became of it.
+    fn sample(
+        &mut self,
+        index: usize,
+        ty: RosType,
+        t_ns: u64,
+        receive_ns: u64,
+        payload: Vec<u8>,
+        sampled: &mut Vec<Sampled>,
+    ) {
+        let name = &self.topics[index];
         let sampler = &mut self.sampler;
         let mut outcome = Outcome::Used;
-        self.analysis.extend(|ticks| outcome = sampler.message(ticks, name, ty, t_ns, payload));
+        self.analysis.extend(|ticks| outcome = sampler.message(ticks, name, ty, t_ns, &payload));
         match outcome {
             Outcome::Used => {
                 self.stats.used += 1;
@@ -296,9 +426,7 @@ impl LiveSession {
                 });
             }
         }
-        let mut step = self.step_from(before);
-        step.message = Some((ty, t_ns));
-        step
+        sampled.push(Sampled { topic: name.clone(), ty, time_ns: t_ns, payload });
     }
 
     /// A sample of `topic` too large to take ([`MAX_PAYLOAD_BYTES`]), received at `receive_ns`:
@@ -329,22 +457,33 @@ impl LiveSession {
         };
         let Some(stream_ns) = stream_ns else { return Step::default() };
         let before = self.analysis.ticks().len();
+        // The held messages the clock has passed go first, so that their ticks have them; no
+        // tick a message still held belongs to is completed.
+        let mut sampled = Vec::new();
+        self.release(stream_ns, now_ns, &mut sampled);
+        let stream_ns = self.held.peek().map_or(stream_ns, |oldest| stream_ns.min(oldest.time_ns));
         if self.sampler.next_tick_ns(self.analysis.ticks()).is_some_and(|t| t < stream_ns) {
             let sampler = &mut self.sampler;
             self.analysis.extend(|ticks| sampler.advance(ticks, stream_ns));
         }
-        self.step_from(before)
+        let mut step = self.step_from(before);
+        step.messages = sampled;
+        step
     }
 
-    /// The stream ends: completes the ticks up to the latest message, as `analyze` does at the
-    /// end of a recording.
+    /// The stream ends: samples every message still held, then completes the ticks up to the
+    /// latest message, as `analyze` does at the end of a recording.
     pub fn finish(&mut self) -> Step {
         let before = self.analysis.ticks().len();
+        let mut sampled = Vec::new();
+        self.release(u64::MAX, u64::MAX, &mut sampled);
         if let Some(last) = self.last_message_ns {
             let sampler = &mut self.sampler;
             self.analysis.extend(|ticks| sampler.advance(ticks, last.saturating_add(1)));
         }
-        self.step_from(before)
+        let mut step = self.step_from(before);
+        step.messages = sampled;
+        step
     }
 
     /// When the session next needs the clock, on the stream's time: the next tick's time.

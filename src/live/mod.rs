@@ -10,7 +10,8 @@
 //! can record what it received as a ROS 2 MCAP file ([`record`]) and draw to Rerun as `replay`
 //! does (`viz`, feature `viz`). [`monitor::run`] ties them together until it is told to stop.
 //!
-//! One job a file: [`keys`] names topics on Zenoh, [`session`] is the Zenoh transport,
+//! One job a file: [`keys`] names topics on Zenoh, [`graph`] puts the monitor in the ROS graph
+//! (`rmw_zenoh`'s liveliness tokens and GIDs), [`session`] is the Zenoh transport,
 //! [`engine`] the analysis as messages come (no transport in it: a benchmark or a GUI drives it
 //! by hand), [`publish`] the messages that go back, [`record`] the MCAP recording, [`monitor`]
 //! the loop.
@@ -32,6 +33,7 @@
 //! the same code on the same ticks.
 
 pub mod engine;
+pub mod graph;
 pub mod keys;
 pub mod monitor;
 pub mod publish;
@@ -42,10 +44,11 @@ pub mod viz;
 
 use std::path::PathBuf;
 
-pub use engine::{LiveSession, Stamps, Stats, Step};
+pub use engine::{LiveSession, Sampled, Stamps, Stats, Step};
+pub use graph::Node;
 pub use keys::KeyFormat;
 pub use monitor::{LiveSink, MonitorOptions, MonitorReport, Snapshots, run};
-pub use session::Connection;
+pub use session::{Connection, Mode};
 
 /// Why the monitor could not start or stopped early. What a message holds never is one: that
 /// is a warning, and the monitor goes on.

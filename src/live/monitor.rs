@@ -16,6 +16,7 @@ use zenoh::Wait as _;
 
 use super::LiveError;
 use super::engine::{LiveSession, MAX_PAYLOAD_BYTES, Stamps, Stats, Step};
+use super::graph::{self, Endpoint, Entities, Graph, Node};
 use super::keys::{self, KeyFormat};
 use super::publish;
 use super::record::Recorder;
@@ -37,6 +38,8 @@ pub struct MonitorOptions {
     pub key_format: KeyFormat,
     /// The ROS domain (`rmw_zenoh` keys start with it).
     pub domain: u32,
+    /// The monitor's node in the ROS graph (with `rmw_zenoh` keys: its liveliness tokens).
+    pub node: Node,
     /// Which time messages are sampled at.
     pub stamps: Stamps,
     /// Record the messages sampled to this MCAP file.
@@ -141,16 +144,12 @@ struct Outputs<'a, 'b> {
 }
 
 impl Outputs<'_, '_> {
-    fn step(
-        &mut self,
-        live: &LiveSession,
-        step: &Step,
-        topic: &str,
-        payload: &[u8],
-        now_ns: u64,
-    ) -> Result<(), LiveError> {
-        if let (Some(recorder), Some((ty, t))) = (&mut self.recorder, step.message) {
-            recorder.write(topic, ty, t, payload)?;
+    /// Records the messages `step` sampled, then publishes what it made.
+    fn step(&mut self, live: &LiveSession, step: &Step, now_ns: u64) -> Result<(), LiveError> {
+        if let Some(recorder) = &mut self.recorder {
+            for m in &step.messages {
+                recorder.write(&m.topic, m.ty, m.time_ns, &m.payload)?;
+            }
         }
         self.publish(live, step, now_ns)
     }
@@ -181,15 +180,31 @@ pub fn run(
 ) -> Result<MonitorReport, LiveError> {
     let clock = Clock::new();
     let started = Instant::now();
-    let session = options.connection.open()?;
     let mut live = LiveSession::new(&options.profile, options.stamps);
+    let Some(session) = options.connection.open_until(stop, warn)? else {
+        // Stopped before any router answered: nothing came, and the files say so.
+        if let Some(path) = &options.csv {
+            write_csv(live.analysis(), path)?;
+        }
+        for sink in sinks.iter_mut() {
+            sink.finish(live.analysis()).map_err(LiveError::Sink)?;
+        }
+        let analysis = live.snapshot();
+        return Ok(MonitorReport { stats: live.stats(), dropped: 0, published: 0, recorded: None, analysis });
+    };
     let (format, domain) = (options.key_format, options.domain);
     let subscriptions: Vec<String> =
         live.topics().iter().map(|t| keys::subscription(format, domain, t)).collect();
     let inbox = Inbox::subscribe(&session, &subscriptions)?;
     let publications: Vec<String> =
         publish::TOPICS.iter().map(|(t, ty)| keys::publication(format, domain, t, ty)).collect();
-    let outbox = Outbox::declare(&session, &publications, format == KeyFormat::RmwZenoh)?;
+    // With `rmw_zenoh` the monitor is a node in the graph, and each publisher's GID is the hash
+    // of its token; the bridge's keys have no graph of this kind.
+    let entities = (format == KeyFormat::RmwZenoh).then(|| graph_entities(options, &live, &session));
+    let gids: Vec<[u8; 16]> =
+        entities.iter().flat_map(|e| e.publishers.iter().map(|t| graph::gid(t))).collect();
+    let outbox = Outbox::declare(&session, &publications, &gids)?;
+    let graph = entities.as_ref().map(|e| Graph::declare(&session, e)).transpose()?;
     let recorder = options.record.as_deref().map(Recorder::create).transpose()?;
     let mut out = Outputs { outbox, recorder, sinks, published: 0 };
     let mut dropped_seen = 0;
@@ -217,7 +232,7 @@ pub fn run(
                 } else {
                     live.offer(topic, type_name, now, &incoming.payload)
                 };
-                out.step(&live, &step, topic, &incoming.payload, clock.now_ns())?;
+                out.step(&live, &step, clock.now_ns())?;
                 for w in live.take_warnings() {
                     warn(&w);
                 }
@@ -228,7 +243,7 @@ pub fn run(
             }
             let now = clock.now_ns();
             let step = live.advance(now);
-            out.publish(&live, &step, now)?;
+            out.step(&live, &step, now)?;
             let dropped = inbox.dropped();
             if dropped > dropped_seen
                 && now.saturating_sub(dropped_warned_ns) >= super::engine::WARNING_INTERVAL_NS
@@ -247,7 +262,7 @@ pub fn run(
     // Finish whatever happened: the recording and the sinks must be complete files.
     let now = clock.now_ns();
     let last = live.finish();
-    let published = out.publish(&live, &last, now);
+    let published = out.step(&live, &last, now);
     let recorded = out.recorder.take().map(Recorder::finish).transpose();
     let mut sink_result = Ok(());
     for sink in out.sinks.iter_mut() {
@@ -261,6 +276,9 @@ pub fn run(
     };
     let dropped = inbox.dropped();
     drop(inbox);
+    if let Some(graph) = graph {
+        graph.undeclare();
+    }
     // Closing tells the peers at once rather than when their lease runs out.
     let _ = session.close().wait();
     result?;
@@ -275,6 +293,31 @@ pub fn run(
         recorded,
         analysis: live.snapshot(),
     })
+}
+
+/// The monitor's node with its two publishers and a subscription per profile topic (of the
+/// type the profile's first role on it reads), named as `rmw_zenoh` names them.
+fn graph_entities(options: &MonitorOptions, live: &LiveSession, session: &zenoh::Session) -> Entities {
+    let endpoint = |topic: &str, ros_type: &str, qos| Endpoint {
+        topic: topic.to_owned(),
+        ros_type: ros_type.to_owned(),
+        type_hash: keys::type_hash(ros_type).unwrap_or_else(|| "TypeHashNotSupported".to_owned()),
+        qos,
+    };
+    let publishers: Vec<Endpoint> = publish::TOPICS
+        .iter()
+        .map(|(topic, ty)| {
+            let qos =
+                if *topic == publish::DIAGNOSTICS_TOPIC { graph::DIAGNOSTICS_QOS } else { graph::HEALTH_QOS };
+            endpoint(topic, ty, qos)
+        })
+        .collect();
+    let subscriptions: Vec<Endpoint> = live
+        .topics()
+        .iter()
+        .filter_map(|t| live.default_type(t).map(|ty| endpoint(t, ty.ros2_name(), graph::SUBSCRIPTION_QOS)))
+        .collect();
+    Entities::new(options.domain, &session.zid().to_string(), &options.node, &publishers, &subscriptions)
 }
 
 /// The analysis as `analyze --out x.csv` writes it: cut at T_comp when the goal was reached.

@@ -7,14 +7,26 @@
 //! memory without bound: past that the sample is dropped and counted ([`Inbox::dropped`]). The
 //! engine's thread takes them in order ([`Inbox::recv_timeout`]) and publishes from there.
 //!
-//! The session is a peer that connects where it is told (`--connect`, the robot's router:
-//! `tcp/<robot>:7447`, the port `rmw_zenoh`'s router and `zenoh-bridge-ros2dds` listen on) with
-//! multicast scouting off, so that it talks to that endpoint and nothing else; or it is what a
-//! Zenoh configuration file says (`--zenoh-config`).
+//! How it connects ([`Mode`]). `rmw_zenoh` runs a router on each host for discovery and
+//! host-to-host traffic, and its nodes are peers that listen on `tcp/localhost:0` and talk to
+//! each other directly. A process on another machine reaches the robot's topics through that
+//! router; as a *peer* it would depend on the router forwarding between peers
+//! (`peers_failover_brokering`, whose default has changed between releases), as a *client* it
+//! does not: the router serves its clients whatever that setting. So the monitor is a client of
+//! the router it is told (`--connect`, `tcp/<robot>:7447`, the port `rmw_zenoh`'s router and
+//! `zenoh-bridge-ros2dds` listen on) by default, and a peer that listens on loopback as
+//! `rmw_zenoh`'s nodes do with `--mode peer` (on the robot itself); multicast scouting is off
+//! either way, so that it talks to that router and what it learns from it. Or it is what a Zenoh
+//! configuration file says (`--zenoh-config`).
+//!
+//! A router that is not there yet is waited for ([`Connection::open_until`]: the session is
+//! opened again every [`RETRY`] until one answers or the monitor is stopped); once connected,
+//! Zenoh itself reconnects when the router goes and comes back (a robot that restarts), and the
+//! subscriptions and graph tokens are declared to it again.
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::time::Duration;
 
@@ -27,20 +39,50 @@ use super::engine::MAX_PAYLOAD_BYTES;
 /// five topics make about 6 000 messages a second, so this is a second and a half of that.
 pub const QUEUE: usize = 8192;
 
+/// Between two attempts to reach a router that does not answer.
+pub const RETRY: Duration = Duration::from_secs(1);
+
+/// The endpoint a peer listens on when none is given: loopback, any port, as `rmw_zenoh`'s nodes
+/// listen (`tcp/localhost:0`), so that the robot's nodes on this machine connect to it directly.
+pub const PEER_LISTEN: &str = "tcp/127.0.0.1:0";
+
+/// The Zenoh mode of the monitor's session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Mode {
+    /// A client of the router it connects to: from another machine (the default; works whatever
+    /// the router's `peers_failover_brokering`).
+    #[default]
+    Client,
+    /// A peer beside the robot's nodes, as `rmw_zenoh`'s nodes are: on the robot itself. It
+    /// listens on loopback ([`PEER_LISTEN`]) unless told otherwise.
+    Peer,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Client => "client",
+            Self::Peer => "peer",
+        }
+    }
+}
+
 /// Where the session connects, and how.
 #[derive(Debug, Clone, Default)]
 pub struct Connection {
+    /// Client or peer (ignored with a configuration file, which says its own).
+    pub mode: Mode,
     /// Endpoints to connect to (`tcp/192.0.2.7:7447`).
     pub connect: Vec<String>,
-    /// Endpoints to listen on (none by default: the monitor connects).
+    /// Endpoints to listen on (a peer's: [`PEER_LISTEN`] when none; a client listens nowhere).
     pub listen: Vec<String>,
     /// A Zenoh configuration file (JSON5) to start from instead of the defaults above.
     pub config: Option<PathBuf>,
 }
 
 impl Connection {
-    /// The Zenoh configuration: the file's, or a peer with multicast scouting off; then the
-    /// endpoints given (added to the file's).
+    /// The Zenoh configuration: the file's, or the [`Mode`]'s with multicast scouting off; then
+    /// the endpoints given (added to the file's).
     pub fn config(&self) -> Result<zenoh::Config, LiveError> {
         let bad = |what: &str, e: &dyn std::fmt::Display| LiveError::Config {
             path: self.config.clone(),
@@ -50,9 +92,17 @@ impl Connection {
             Some(path) => zenoh::Config::from_file(path).map_err(|e| bad("reading it", &e))?,
             None => {
                 let mut c = zenoh::Config::default();
-                c.insert_json5("mode", "\"peer\"").map_err(|e| bad("mode", &e))?;
+                c.insert_json5("mode", &format!("\"{}\"", self.mode.name())).map_err(|e| bad("mode", &e))?;
                 c.insert_json5("scouting/multicast/enabled", "false").map_err(|e| bad("scouting", &e))?;
-                c.insert_json5("listen/endpoints", "[]").map_err(|e| bad("listen", &e))?;
+                let listen = match self.mode {
+                    Mode::Peer if self.listen.is_empty() => format!("[\"{PEER_LISTEN}\"]"),
+                    _ => "[]".to_owned(),
+                };
+                c.insert_json5("listen/endpoints", &listen).map_err(|e| bad("listen", &e))?;
+                // Each attempt to reach the router is bounded, so that a router not there yet
+                // is retried by `open_until`, which sees the stop flag in between.
+                let timeout = RETRY.as_millis().to_string();
+                c.insert_json5("connect/timeout_ms", &timeout).map_err(|e| bad("connect", &e))?;
                 c
             }
         };
@@ -75,6 +125,45 @@ impl Connection {
             what: format!("opening the session (connect {:?})", self.connect),
             reason: e.to_string(),
         })
+    }
+
+    /// Opens the session, trying again every [`RETRY`] while no router answers (a robot not up
+    /// yet) until `stop` is set: `None` then. `waiting` is told once, with Zenoh's reason, that
+    /// it waits. A bad configuration fails at once.
+    pub fn open_until(
+        &self,
+        stop: &AtomicBool,
+        waiting: &mut dyn FnMut(&str),
+    ) -> Result<Option<zenoh::Session>, LiveError> {
+        let mut told = false;
+        loop {
+            let config = self.config()?;
+            let started = std::time::Instant::now();
+            match zenoh::open(config).wait() {
+                Ok(session) => return Ok(Some(session)),
+                Err(e) => {
+                    if !told {
+                        waiting(&format!(
+                            "waiting for a Zenoh router at {}: {e}; retrying every {} s",
+                            self.connect.join(", "),
+                            RETRY.as_secs()
+                        ));
+                        told = true;
+                    }
+                }
+            }
+            // An attempt refused at once (nothing listening) waits out the period here.
+            let until = started + RETRY;
+            while std::time::Instant::now() < until {
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
+        }
     }
 }
 
@@ -144,48 +233,56 @@ impl Inbox {
     }
 }
 
+/// One publisher of what goes back, with what `rmw_zenoh`'s attachment needs: its own sequence
+/// number (the last one sent; the first sample carries 1) and its own GID.
+struct Outgoing {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    sequence: i64,
+    gid: Option<[u8; 16]>,
+}
+
 /// The publishers of what goes back, one per topic.
 pub struct Outbox {
-    publishers: Vec<zenoh::pubsub::Publisher<'static>>,
-    /// With `rmw_zenoh`, each sample carries the attachment its subscribers read.
-    attach: bool,
-    sequence: i64,
-    gid: [u8; 16],
+    publishers: Vec<Outgoing>,
 }
 
 impl Outbox {
-    /// Declares a publisher on each key, in order; `attach`: add `rmw_zenoh`'s attachment.
-    pub fn declare(session: &zenoh::Session, keys: &[String], attach: bool) -> Result<Self, LiveError> {
+    /// Declares a publisher on each key, in order. `gids`: with `rmw_zenoh`, each publisher's
+    /// GID (one per key), and its samples carry the attachment; empty: no attachment.
+    pub fn declare(session: &zenoh::Session, keys: &[String], gids: &[[u8; 16]]) -> Result<Self, LiveError> {
         let mut publishers = Vec::new();
-        for key in keys {
-            let p = session
+        for (i, key) in keys.iter().enumerate() {
+            let publisher = session
                 .declare_publisher(key.clone())
                 .wait()
                 .map_err(|e| LiveError::Zenoh { what: format!("declaring {key}"), reason: e.to_string() })?;
-            publishers.push(p);
+            publishers.push(Outgoing { publisher, sequence: 0, gid: gids.get(i).copied() });
         }
-        // A publisher's GID: the session's id, which is random and 16 bytes.
-        let gid = session.zid().to_le_bytes();
-        Ok(Self { publishers, attach, sequence: 0, gid })
+        Ok(Self { publishers })
     }
 
     /// Publishes `payload` on the `index`-th key, sent at `time_ns` (the wall clock).
     pub fn put(&mut self, index: usize, payload: Vec<u8>, time_ns: u64) -> Result<(), LiveError> {
-        let Some(publisher) = self.publishers.get(index) else { return Ok(()) };
-        self.sequence += 1;
-        let put = publisher.put(payload);
-        let result = if self.attach {
-            put.attachment(rmw_attachment(self.sequence, time_ns as i64, &self.gid)).wait()
-        } else {
-            put.wait()
+        let Some(out) = self.publishers.get_mut(index) else { return Ok(()) };
+        let put = out.publisher.put(payload);
+        let result = match out.gid {
+            Some(gid) => {
+                // A subscriber counts a gap in one publisher's numbers as a lost message: each
+                // publisher counts its own samples, from 1.
+                out.sequence += 1;
+                let timestamp_ns = i64::try_from(time_ns).unwrap_or(i64::MAX);
+                put.attachment(rmw_attachment(out.sequence, timestamp_ns, &gid)).wait()
+            }
+            None => put.wait(),
         };
         result.map_err(|e| LiveError::Zenoh { what: "publishing".into(), reason: e.to_string() })
     }
 }
 
-/// The attachment `rmw_zenoh` puts on every sample, as its Zenoh serializer lays it out: the
-/// sequence number and the source timestamp as little-endian `int64`, then the 16-byte GID as a
-/// sequence (its length as a variable-length integer, one byte for 16, then the bytes).
+/// The attachment `rmw_zenoh` (0.2.4 and later) puts on every sample, as its Zenoh serializer
+/// lays it out, 33 bytes: the sequence number and the source timestamp (ns since the epoch) as
+/// little-endian `int64`, then the 16-byte GID as a sequence (its length as a LEB128 integer,
+/// one byte for 16, then the bytes).
 pub fn rmw_attachment(sequence: i64, timestamp_ns: i64, gid: &[u8; 16]) -> Vec<u8> {
     let mut out = Vec::with_capacity(33);
     out.extend_from_slice(&sequence.to_le_bytes());

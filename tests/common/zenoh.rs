@@ -34,19 +34,21 @@ pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").expect("a free port").local_addr().expect("its address").port()
 }
 
-/// The monitor of these tests: the husky profile, listening on loopback `port` (the test's
-/// peer connects to it), `rmw_zenoh` keys, header stamps, nothing written, stopping by itself
+/// The monitor of these tests: the husky profile, a peer listening on loopback `port` (the
+/// test's peer connects to it), `rmw_zenoh` keys, header stamps, nothing written, stopping by itself
 /// after `limit`. A test changes what it needs with `..loopback_options(port, limit)`.
 pub fn loopback_options(port: u16, limit: Duration) -> MonitorOptions {
     MonitorOptions {
         profile: Profile::built_in("husky").expect("built-in husky"),
         connection: live::Connection {
+            mode: live::Mode::Peer,
             connect: Vec::new(),
             listen: vec![format!("tcp/127.0.0.1:{port}")],
             config: None,
         },
         key_format: live::KeyFormat::RmwZenoh,
         domain: 0,
+        node: live::Node::default(),
         stamps: live::Stamps::Header,
         record: None,
         csv: None,
