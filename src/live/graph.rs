@@ -315,6 +315,75 @@ mod tests {
         );
     }
 
+    /// A port of `rmw_zenoh`'s `Entity::make(keyexpr)` (`liveliness_utils.cpp`): what it checks
+    /// before it takes a token into its graph, and what it reads back. `None` where it refuses.
+    fn rmw_zenoh_parse(token: &str) -> Option<(String, Option<(String, String, String, [String; 6])>)> {
+        let parts: Vec<&str> = token.split('/').collect();
+        // KEYEXPR_INDEX_MIN: every token has the parts up to the node name, none empty.
+        if parts.len() < 9 || parts.iter().any(|p| p.is_empty()) || parts[0] != "@ros2_lv" {
+            return None;
+        }
+        let kind = parts[5];
+        if !["NN", "MP", "MS", "SS", "SC"].contains(&kind) || parts[1].parse::<usize>().is_err() {
+            return None;
+        }
+        let node = parts[8].replace('%', "/");
+        if kind == "NN" {
+            return Some((node, None));
+        }
+        // KEYEXPR_INDEX_MAX: an endpoint has the topic, type, hash and QoS too.
+        if parts.len() < 13 {
+            return None;
+        }
+        // keyexpr_to_qos: 6 `:` fields; history, deadline, lifespan 2 `,` sub-fields, liveliness 3.
+        let qos: Vec<&str> = parts[12].split(':').collect();
+        let sub = |i: usize, n: usize| qos.get(i).is_some_and(|f| f.split(',').count() >= n);
+        if qos.len() < 6 || !sub(2, 2) || !sub(3, 2) || !sub(4, 2) || !sub(5, 3) {
+            return None;
+        }
+        let fields = [0, 1, 2, 3, 4, 5].map(|i| qos[i].to_owned());
+        let topic =
+            (parts[9].replace('%', "/"), parts[10].replace('%', "/"), parts[11].replace('%', "/"), fields);
+        Some((node, Some(topic)))
+    }
+
+    #[test]
+    fn rmw_zenohs_parser_takes_every_token_and_reads_back_what_went_in() {
+        let node = Node { namespace: "/robot1".into(), ..Node::default() };
+        let endpoint = |topic: &str, ros_type: &str, qos| Endpoint {
+            topic: topic.into(),
+            ros_type: ros_type.into(),
+            type_hash: crate::live::keys::type_hash(ros_type).unwrap_or_default(),
+            qos,
+        };
+        let publishers = [
+            endpoint("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS_QOS),
+            endpoint("/robot_vitals/health", "std_msgs/msg/Float64", HEALTH_QOS),
+        ];
+        let subscriptions = [endpoint("/front/scan", "sensor_msgs/msg/LaserScan", SUBSCRIPTION_QOS)];
+        let e = Entities::new(0, "8b20917502ee955ac4476e0266340d5c", &node, &publishers, &subscriptions);
+        assert_eq!(rmw_zenoh_parse(&e.node), Some(("robot_vitals".to_owned(), None)));
+        for (token, want) in
+            e.publishers.iter().chain(&e.subscriptions).zip(publishers.iter().chain(&subscriptions))
+        {
+            let (name, topic) = rmw_zenoh_parse(token).unwrap_or_else(|| panic!("refused: {token}"));
+            assert_eq!(name, "robot_vitals");
+            let (topic, ty, hash, qos) = topic.expect("an endpoint");
+            assert_eq!(topic, want.topic);
+            assert_eq!(ty, crate::live::keys::dds_type(&want.ros_type));
+            assert_eq!(hash, want.type_hash);
+            assert!(hash.starts_with("RIHS01_") && hash.len() == 71, "{hash}");
+            // Reliability, durability, then history ",depth": the depth is the one field set.
+            let reliability = if want.qos.reliability == Reliability::BestEffort { "2" } else { "" };
+            assert_eq!((qos[0].as_str(), qos[1].as_str()), (reliability, ""), "{token}");
+            assert_eq!(qos[2], format!(",{}", want.qos.depth));
+        }
+        // And it refuses what it should: an empty part, too few parts, a bad QoS.
+        assert!(rmw_zenoh_parse("@ros2_lv/0/z/0/0/NN/%//n").is_none());
+        assert!(rmw_zenoh_parse("@ros2_lv/0/z/0/1/MP/%/%/n/%t/T_/RIHS01_x").is_none());
+        assert!(rmw_zenoh_parse("@ros2_lv/0/z/0/1/MP/%/%/n/%t/T_/RIHS01_x/::,1:,").is_none());
+    }
+
     #[test]
     fn namespaces_and_node_names_are_checked_and_mangled() {
         assert_eq!(namespace("/"), Ok("/".into()));
