@@ -392,8 +392,10 @@ fn out_mcap_reads_back_through_both_readers_with_every_value_the_csv_s() {
     for (k, level) in hand_picked(&analysis) {
         assert_eq!(diags[k].1.level, level as u8, "tick {k}: {}", diags[k].1.message);
     }
-    let window = analysis.profile().health.window;
-    assert_eq!(diags[0].1.message, format!("warming up (1 of {window} ticks)"));
+    // The whole analysis knows its warm-up: the ticks before the first health.
+    let warm_up = analysis.summary().warm_up_ticks;
+    assert!(warm_up > 1);
+    assert_eq!(diags[0].1.message, format!("warming up (1 of {warm_up} ticks)"));
 }
 
 #[test]

@@ -380,6 +380,11 @@ fn a_recording_published_at_20x_over_zenoh_gives_analyzes_numbers_tick_by_tick()
             Ok(_) => 0,
         };
         assert_eq!(d.level, expected_level, "tick {k}: {}", d.message);
+        if row["health"].is_empty() {
+            // Live, the monitor cannot know yet when the health will be defined.
+            let prefix = format!("warming up ({} of at least ", k + 1);
+            assert!(d.message.starts_with(&prefix), "tick {k}: {}", d.message);
+        }
     }
     let offline_health: Vec<f64> = offline_rows.iter().filter_map(|r| r["health"].parse().ok()).collect();
     assert!(!offline_health.is_empty());

@@ -14,7 +14,8 @@
 //!   so that its vitals are running on a held value; or the health is not defined at it once
 //!   the warm-up is over (no vital observed).
 //! - **OK** while the health warms up (not defined yet: not every observed vital has had a P
-//!   over a whole window), saying so (`warming up (k of N ticks)`): a STALE item turns the
+//!   over a whole window), saying so (`warming up (k of N ticks)`, or `of at least N` while
+//!   the analysis cannot tell N yet, live): a STALE item turns the
 //!   aggregator's whole group to ERROR, so STALE there would show every robot in error at each
 //!   start.
 //! - **ERROR** (2) when the health is at or below `health.alarm_below` (the paper's −1.4, §VI),
@@ -171,10 +172,16 @@ pub fn warming_up(analysis: &Analysis, k: usize) -> bool {
     observed && analysis.health().iter().take(k + 1).all(Option::is_none)
 }
 
-/// How long the health's warm-up lasts, ticks: its window (the health is defined once every
-/// observed vital has had a P over a whole one).
-pub fn warm_up_length(analysis: &Analysis) -> usize {
-    analysis.profile().health.window
+/// How long the health's warm-up lasts, ticks, as far as `analysis` tells at tick `k`: its own
+/// warm-up ([`crate::analysis::Summary::warm_up_ticks`]) once the health is defined somewhere
+/// in it (a recording's whole analysis); while it is not yet (a live one still warming up), a
+/// lower bound (`false`): the health window, and more than `k`.
+pub fn warm_up_length(analysis: &Analysis, k: usize) -> (usize, bool) {
+    let first = analysis.health().iter().position(Option::is_some);
+    match first {
+        Some(n) => (n, true),
+        None => (analysis.profile().health.window.max(k + 1), false),
+    }
 }
 
 /// The status of tick `k` of `analysis` (`k` < `analysis.len()`; past it, the values are empty
@@ -196,9 +203,10 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
         Level::Stale => {
             "stale: no health at this tick (no observed vital has a P over a whole window)".to_owned()
         }
-        Level::Ok if health.is_none() => {
-            format!("warming up ({} of {} ticks)", k + 1, warm_up_length(analysis))
-        }
+        Level::Ok if health.is_none() => match warm_up_length(analysis, k) {
+            (n, true) => format!("warming up ({} of {n} ticks)", k + 1),
+            (n, false) => format!("warming up ({} of at least {n} ticks)", k + 1),
+        },
         Level::Error if alarm == Some(AlarmRule::Suffering) => {
             let mean = at(analysis.window_mean_p()).map(|p| format!("{p:.3}")).unwrap_or_default();
             let limit = analysis.profile().health.alarm_p_above.map(|p| p.to_string()).unwrap_or_default();
