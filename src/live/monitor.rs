@@ -4,8 +4,9 @@
 //!
 //! One thread does all of it, in the order the samples came, so that nothing needs a lock and
 //! the latency from the sample that completes a tick to its health on the wire is the engine's
-//! work on that tick plus two `put`s. It wakes at least every [`POLL`] to let the clock complete
-//! ticks when nothing arrives and to see the stop flag.
+//! work on that tick plus two `put`s (with header stamps a sample is sampled only after the
+//! engine's reorder wait, [`super::engine::REORDER_WAIT_NS`]). It wakes at least every [`POLL`]
+//! to let the clock complete ticks when nothing arrives and to see the stop flag.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
