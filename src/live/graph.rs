@@ -315,9 +315,12 @@ mod tests {
         );
     }
 
+    /// What the port below reads back of an endpoint: topic, type, hash, the 6 QoS fields.
+    type TopicInfo = (String, String, String, [String; 6]);
+
     /// A port of `rmw_zenoh`'s `Entity::make(keyexpr)` (`liveliness_utils.cpp`): what it checks
     /// before it takes a token into its graph, and what it reads back. `None` where it refuses.
-    fn rmw_zenoh_parse(token: &str) -> Option<(String, Option<(String, String, String, [String; 6])>)> {
+    fn rmw_zenoh_parse(token: &str) -> Option<(String, Option<TopicInfo>)> {
         let parts: Vec<&str> = token.split('/').collect();
         // KEYEXPR_INDEX_MIN: every token has the parts up to the node name, none empty.
         if parts.len() < 9 || parts.iter().any(|p| p.is_empty()) || parts[0] != "@ros2_lv" {
