@@ -15,7 +15,8 @@ multicast off), with its graph tokens (`@ros2_lv/...` NN and MP, mangled names, 
 and the compact QoS) and its publisher on `<domain>/<topic>/<dds type>/<hash>`; each sample
 carries rmw_zenoh's 33-byte attachment (sequence from 1 per publisher, source timestamp, the
 publisher's GID: the XXH3-128 of its token, low half first), made with zenoh.ext's serializer
-as rmw_zenoh makes it with zenoh-cpp's. It waits for a subscriber, then plays the recording's
+as rmw_zenoh makes it with zenoh-cpp's. It waits for a subscriber on every topic (at most
+`--wait` s, then plays if any has one), then plays the recording's
 messages at `--speed` times their pace (`--from`/`--until`: a slice, seconds after the first
 message), and prints one JSON line when done.
 
@@ -108,7 +109,9 @@ class Node:
         )
         self.tokens = [self.session.liveliness().declare_token(t) for t in (self.node_token, self.pub_token)]
         key = f"{domain}/{topic.strip('/')}/{dds_type(ros_type)}/{type_hash}"
-        self.publisher = self.session.declare_publisher(key)
+        # Blocking rather than rmw_zenoh's dropping under congestion: a recording played faster
+        # than real time on a loaded machine must arrive whole for the test to compare it.
+        self.publisher = self.session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
         self.gid = gid(self.pub_token)
         self.sequence = 0
 
@@ -140,14 +143,19 @@ def play(args) -> int:
             if channel.message_encoding == "cdr" and schema is not None and schema.name.count("/") == 2:
                 nodes[channel.id] = Node(args.router, args.domain, channel.topic, schema.name)
         try:
+            # Zenoh keeps nothing for a subscriber that comes later: wait until every topic has
+            # one (a monitor's subscriptions reach each node's session in their own time, after
+            # a router restart too), or, past --wait, until any has.
             until = time.monotonic() + args.wait
-            while not any(n.publisher.matching_status.matching for n in nodes.values()):
+            while not all(n.publisher.matching_status.matching for n in nodes.values()):
                 if time.monotonic() > until or stop.is_set():
-                    print(f"no subscriber within {args.wait} s", file=sys.stderr)
-                    return 1
+                    if not any(n.publisher.matching_status.matching for n in nodes.values()):
+                        print(f"no subscriber within {args.wait} s", file=sys.stderr)
+                        return 1
+                    print("some topics have no subscriber; playing anyway", file=sys.stderr)
+                    break
                 time.sleep(0.05)
-            # Its subscriptions are declared together: a moment after the first, all are in.
-            time.sleep(0.5)
+            time.sleep(0.2)
             first = None
             start = time.monotonic()
             count = 0

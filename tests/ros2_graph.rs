@@ -46,6 +46,10 @@ fn python() -> Option<PathBuf> {
     ok.then_some(python)
 }
 
+/// One test at a time: each runs a router, the robot's nodes, a graph reader and the monitor,
+/// which side by side would starve a small machine and the 20× playback with it.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 macro_rules! python_or_skip {
     () => {
         match python() {
@@ -308,6 +312,7 @@ fn check_no_loss(summary: &serde_json::Value, from_one: bool) {
 
 #[test]
 fn through_the_router_as_a_client_and_as_a_peer_the_monitor_gives_analyzes_numbers_and_a_clean_graph() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let python = python_or_skip!();
     let dir = tempfile::tempdir().expect("tempdir");
     let recording = patrol(dir.path());
@@ -348,6 +353,7 @@ fn through_the_router_as_a_client_and_as_a_peer_the_monitor_gives_analyzes_numbe
 
 #[test]
 fn a_robot_that_comes_up_after_the_monitor_is_picked_up() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let python = python_or_skip!();
     let dir = tempfile::tempdir().expect("tempdir");
     let recording = sample("nominal");
@@ -371,6 +377,7 @@ fn a_robot_that_comes_up_after_the_monitor_is_picked_up() {
 
 #[test]
 fn a_robot_that_restarts_mid_run_is_picked_up_again() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let python = python_or_skip!();
     let dir = tempfile::tempdir().expect("tempdir");
     let recording = sample("stuck");
@@ -411,6 +418,7 @@ fn a_robot_that_restarts_mid_run_is_picked_up_again() {
 
 #[test]
 fn a_monitor_whose_process_vanishes_leaves_the_graph() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let python = python_or_skip!();
     let dir = tempfile::tempdir().expect("tempdir");
     let port = free_port();
