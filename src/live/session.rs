@@ -54,7 +54,7 @@ pub enum Mode {
     #[default]
     Client,
     /// A peer beside the robot's nodes, as `rmw_zenoh`'s nodes are: on the robot itself. It
-    /// listens on loopback ([`PEER_LISTEN`]) unless told otherwise.
+    /// listens on loopback, any port (`tcp/127.0.0.1:0`), unless told otherwise.
     Peer,
 }
 
