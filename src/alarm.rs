@@ -79,7 +79,13 @@ impl AlarmState {
 
     /// The alarm at tick `k` (the ticks before it pushed in order): the rule that holds it
     /// while raised, `None` while clear. `dt_s` is the tick period.
-    pub fn push(&mut self, settings: &HealthSettings, k: usize, dt_s: f64, tick: TickView<'_>) -> Option<AlarmRule> {
+    pub fn push(
+        &mut self,
+        settings: &HealthSettings,
+        k: usize,
+        dt_s: f64,
+        tick: TickView<'_>,
+    ) -> Option<AlarmRule> {
         let (holds, clear) = self.rule(settings, tick);
         match self.raised_at {
             None => {
@@ -119,11 +125,8 @@ impl AlarmState {
             }
             AlarmKind::Suffering => {
                 let above = matches!((settings.alarm_p_above, tick.window_mean_p), (Some(limit), Some(p)) if p > limit);
-                let holds = if below {
-                    Some(AlarmRule::Health)
-                } else {
-                    above.then_some(AlarmRule::Suffering)
-                };
+                let holds =
+                    if below { Some(AlarmRule::Health) } else { above.then_some(AlarmRule::Suffering) };
                 (holds, holds.is_none())
             }
             AlarmKind::Persistence => {
@@ -221,7 +224,13 @@ mod tests {
 
     #[test]
     fn persistence_needs_one_vital_above_for_k_ticks_and_clears_below_p_off() {
-        let on = AlarmSettings { rule: AlarmKind::Persistence, p_on: 0.5, ticks: 3, p_off: 0.3, ..Default::default() };
+        let on = AlarmSettings {
+            rule: AlarmKind::Persistence,
+            p_on: 0.5,
+            ticks: 3,
+            p_off: 0.3,
+            ..Default::default()
+        };
         let s = settings(on);
         // Vital a goes 0.6 for two ticks only, b for three; then b falls to 0.4 (not yet clear),
         // then 0.2 (clear).
@@ -239,7 +248,12 @@ mod tests {
 
     #[test]
     fn cusum_sums_the_excess_over_reference_and_slack() {
-        let mut alarm = AlarmSettings { rule: AlarmKind::Cusum, cusum_slack: 0.1, cusum_threshold: 0.5, ..Default::default() };
+        let mut alarm = AlarmSettings {
+            rule: AlarmKind::Cusum,
+            cusum_slack: 0.1,
+            cusum_threshold: 0.5,
+            ..Default::default()
+        };
         alarm.reference.insert("v".into(), 0.1);
         let s = settings(alarm);
         // Excess per tick 0.4 − 0.1 − 0.1 = 0.2: S = 0.2, 0.4, 0.6 (raised at tick 2), then
@@ -254,8 +268,12 @@ mod tests {
 
     #[test]
     fn the_latch_holds_for_its_minimum_and_its_clear_ticks_and_extends_to_the_same_bits() {
-        let latch =
-            AlarmSettings { rule: AlarmKind::Paper, clear_ticks: 2, min_duration_s: 3.0, ..Default::default() };
+        let latch = AlarmSettings {
+            rule: AlarmKind::Paper,
+            clear_ticks: 2,
+            min_duration_s: 3.0,
+            ..Default::default()
+        };
         let s = settings(latch);
         let h: Vec<Option<f64>> =
             [-1.5, -0.5, -0.5, -0.5, -0.5, -1.5, -1.5, -0.5, -1.5, -0.5, -0.5, -0.5].map(Some).to_vec();

@@ -20,9 +20,9 @@ use serde::Serialize;
 
 use crate::alarm::{self, AlarmState};
 use crate::health::{self, AdverseEvent, AlarmRule, WindowSum};
-use crate::settings::{AlarmSettings, HealthSettings};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
+use crate::settings::{AlarmSettings, HealthSettings};
 use crate::vitals::{Stage, Vital, registry};
 
 /// Whether going from `old` to `new` needs the recording read again (the tick grid or the

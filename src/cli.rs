@@ -986,9 +986,11 @@ fn fit(
         let runs: Vec<crate::fit::AlarmRun<'_>> = nominal_analyses
             .iter()
             .map(|a| crate::fit::AlarmRun { analysis: a, windows: &[] })
-            .chain(degraded_analyses.iter().filter_map(|(a, w)| {
-                Some(crate::fit::AlarmRun { analysis: a, windows: w.as_deref()? })
-            }))
+            .chain(
+                degraded_analyses
+                    .iter()
+                    .filter_map(|(a, w)| Some(crate::fit::AlarmRun { analysis: a, windows: w.as_deref()? })),
+            )
             .collect();
         let fitted = crate::fit::fit_alarm(&runs, &profile, grace_s, 5);
         profile.health.alarm = fitted.alarm.clone();
@@ -1029,7 +1031,10 @@ fn alarm_fit_line(f: &crate::fit::AlarmFit) -> String {
     let a = &f.alarm;
     let rule = match a.rule {
         crate::settings::AlarmKind::Persistence => {
-            format!("persistence (P > {} for {} ticks, clear ≤ {} for {})", a.p_on, a.ticks, a.p_off, a.clear_ticks)
+            format!(
+                "persistence (P > {} for {} ticks, clear ≤ {} for {})",
+                a.p_on, a.ticks, a.p_off, a.clear_ticks
+            )
         }
         crate::settings::AlarmKind::Cusum => format!("cusum (κ {}, h {})", a.cusum_slack, a.cusum_threshold),
         other => other.key().to_owned(),
@@ -1106,7 +1111,15 @@ pub fn main() -> ExitCode {
                 maximise_rho,
                 ..Default::default()
             };
-            fit(&nominal, &degraded, (&base, &topics), &out, name, &options, (report, alarm.then_some(grace), alarm_only))
+            fit(
+                &nominal,
+                &degraded,
+                (&base, &topics),
+                &out,
+                name,
+                &options,
+                (report, alarm.then_some(grace), alarm_only),
+            )
         }
     };
     match result {

@@ -292,8 +292,17 @@ mod tests {
     }
 
     /// The `suffering` rule, unlatched (the default latch), at these levels.
-    fn alarms(h: &[Option<f64>], mean: &[Option<f64>], below: f64, above: Option<f64>) -> Vec<Option<AlarmRule>> {
-        let s = crate::settings::HealthSettings { alarm_below: below, alarm_p_above: above, ..Default::default() };
+    fn alarms(
+        h: &[Option<f64>],
+        mean: &[Option<f64>],
+        below: f64,
+        above: Option<f64>,
+    ) -> Vec<Option<AlarmRule>> {
+        let s = crate::settings::HealthSettings {
+            alarm_below: below,
+            alarm_p_above: above,
+            ..Default::default()
+        };
         crate::alarm::series(&s, 1.0, h, mean, &[]).0
     }
 

@@ -39,7 +39,8 @@ fn csv(a: &Analysis) -> (Vec<String>, Vec<Vec<String>>) {
 /// the tick by which every vital's P has been at or below p_off for `clear_ticks` ticks in a
 /// row, if it has been raised for at least `min_duration_s`.
 fn expected_alarm(header: &[String], rows: &[Vec<String>], a: &AlarmSettings, dt_s: f64) -> Vec<bool> {
-    let p_cols: Vec<usize> = header.iter().enumerate().filter(|(_, h)| h.ends_with(".p")).map(|(i, _)| i).collect();
+    let p_cols: Vec<usize> =
+        header.iter().enumerate().filter(|(_, h)| h.ends_with(".p")).map(|(i, _)| i).collect();
     let p = |row: &Vec<String>, c: usize| row[c].parse::<f64>().ok();
     let mut runs = vec![0usize; p_cols.len()];
     let (mut on, mut since, mut clear_run) = (false, 0usize, 0usize);
@@ -123,17 +124,20 @@ fn evaluate_s_persistence_row_is_what_the_csvs_say() {
         let col = header.iter().position(|h| h == "alarm").unwrap();
         let t: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
         let on: Vec<bool> = rows.iter().map(|r| !r[col].is_empty()).collect();
-        let starts: Vec<f64> = (0..on.len()).filter(|&k| on[k] && (k == 0 || !on[k - 1])).map(|k| t[k]).collect();
+        let starts: Vec<f64> =
+            (0..on.len()).filter(|&k| on[k] && (k == 0 || !on[k - 1])).map(|k| t[k]).collect();
         let end_s = t.last().copied().unwrap_or(0.0);
         let ws: Vec<(f64, f64)> = windows(file).into_iter().filter(|(s, _)| *s <= end_s).collect();
         for (s, e) in &ws {
             windows_n += 1;
-            if let Some(first) = starts.iter().copied().filter(|x| *x >= *s && *x <= e + 5.0).reduce(f64::min) {
+            if let Some(first) = starts.iter().copied().filter(|x| *x >= *s && *x <= e + 5.0).reduce(f64::min)
+            {
                 caught += 1;
                 delays.push(first - s);
             }
         }
-        false_alarms += starts.iter().filter(|x| !ws.iter().any(|(s, e)| **x >= *s && **x <= e + 5.0)).count();
+        false_alarms +=
+            starts.iter().filter(|x| !ws.iter().any(|(s, e)| **x >= *s && **x <= e + 5.0)).count();
     }
     assert_eq!(row.detection.windows, windows_n);
     assert_eq!(row.detection.detected, caught);

@@ -281,7 +281,8 @@ fn assert_equals_csv(analysis: &Analysis, messages: &[Read]) {
             // The warm-up (no health yet in a sample): OK, saying so, not STALE (the aggregator
             // would turn the whole group to ERROR).
             (None, _) => Level::Ok,
-            (Some(h), alarm) if !alarm.is_empty() || h <= alarm_below => Level::Error,
+            // ERROR is the alarm (its rule and latch), whatever the health.
+            (Some(_), alarm) if !alarm.is_empty() => Level::Error,
             (Some(h), _) if h <= alarm_below + 0.2 => Level::Warn,
             _ => Level::Ok,
         };
@@ -296,18 +297,21 @@ fn assert_equals_csv(analysis: &Analysis, messages: &[Read]) {
 }
 
 /// Ticks of `csv` picked by hand for each level: the first warm-up tick (OK, warming up), the
-/// first above the warn margin, within it, and at or below the alarm.
+/// first above the warn margin, within it with no alarm, and the first with the alarm raised.
 fn hand_picked(analysis: &Analysis) -> [(usize, Level); 4] {
     let csv = Csv::of(analysis);
     let below = analysis.profile().health.alarm_below;
-    let first = |f: &dyn Fn(f64) -> bool| {
-        (0..csv.ticks).find(|k| csv.number("health", *k).is_some_and(f)).expect("the sample has such a tick")
+    let quiet = |k: usize| csv.cell("alarm", k).is_empty();
+    let first = |f: &dyn Fn(usize, f64) -> bool| {
+        (0..csv.ticks)
+            .find(|k| csv.number("health", *k).is_some_and(|h| f(*k, h)))
+            .expect("the sample has such a tick")
     };
     [
         (0, Level::Ok),
-        (first(&|h| h > below + 0.2), Level::Ok),
-        (first(&|h| h > below && h <= below + 0.2), Level::Warn),
-        (first(&|h| h <= below), Level::Error),
+        (first(&|k, h| h > below + 0.2 && quiet(k)), Level::Ok),
+        (first(&|k, h| h <= below + 0.2 && quiet(k)), Level::Warn),
+        (first(&|k, _| !quiet(k)), Level::Error),
     ]
 }
 

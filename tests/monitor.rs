@@ -210,7 +210,7 @@ type Received = Arc<Mutex<Vec<(String, Vec<u8>)>>>;
 fn observe(session: &zenoh::Session) -> (Received, Vec<zenoh::pubsub::Subscriber<()>>) {
     let got: Received = Arc::default();
     let mut subs = Vec::new();
-    for k in ["0/diagnostics/*/*", "0/robot_vitals/health/*/*"] {
+    for k in ["0/diagnostics/*/*", "0/robot_vitals/health/*/*", "0/robot_vitals/alarm/*/*"] {
         let got = Arc::clone(&got);
         subs.push(
             session
@@ -309,6 +309,50 @@ fn split(got: &Received) -> (Vec<Diagnostic>, Vec<f64>) {
     (diagnostics, health)
 }
 
+/// The alarm's `std_msgs/Bool`s received, in order.
+fn alarms(got: &Received) -> Vec<bool> {
+    let got = got.lock().unwrap();
+    got.iter()
+        .filter(|(k, _)| k.starts_with("0/robot_vitals/alarm/"))
+        .map(|(k, p)| {
+            assert_eq!(
+                k,
+                &format!("0/robot_vitals/alarm/std_msgs::msg::dds_::Bool_/{}", live::keys::BOOL_HASH)
+            );
+            common::cdr::decode_bool(p)
+        })
+        .collect()
+}
+
+#[test]
+fn a_stuck_robot_through_the_monitor_raises_and_clears_the_alarm_as_the_rule_says() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = sample("stuck");
+    let offline_rows = rows(&analyze_csv(&path, dir.path()));
+    let recorded = messages(&path);
+    let port = free_port();
+    let m = monitor(port, Stamps::Header, None, None, Duration::from_secs(60));
+    let session = peer(port);
+    let (got, _subs) = observe(&session);
+    until_subscribed(&session, &m);
+    replay(&session, &recorded, 20.0);
+    std::thread::sleep(Duration::from_millis(1500));
+    let _ = m.stop();
+    session.close().wait().expect("close");
+    // One Bool a tick, each the CSV's alarm column (tests/alarm.rs checks that column against
+    // the rule's definition), so every rise and fall is where the rule puts it.
+    let published = alarms(&got);
+    let expected: Vec<bool> = offline_rows.iter().map(|r| !r["alarm"].is_empty()).collect();
+    assert!(published.len() >= expected.len(), "{} alarms for {} ticks", published.len(), expected.len());
+    assert_eq!(&published[..expected.len()], expected.as_slice());
+    // The stuck hold (10–25 s) raises it once, and it clears once the robot goes on.
+    let rises = (1..expected.len()).filter(|&k| expected[k] && !expected[k - 1]).count();
+    assert_eq!(rises, 1, "{expected:?}");
+    let first = expected.iter().position(|a| *a).expect("raised");
+    assert!((10..=15).contains(&first), "raised at tick {first}");
+    assert!(!expected[expected.len() - 1], "cleared by the end");
+}
+
 #[test]
 fn a_recording_published_at_20x_over_zenoh_gives_analyzes_numbers_tick_by_tick() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -374,8 +418,8 @@ fn a_recording_published_at_20x_over_zenoh_gives_analyzes_numbers_tick_by_tick()
         let expected_level = match row["health"].parse::<f64>() {
             // The warm-up: OK, saying so (a STALE item would turn the aggregator's group ERROR).
             Err(_) => 0,
+            // ERROR is the alarm (its rule and latch); below the level without it, a warning.
             Ok(_) if !row["alarm"].is_empty() => 2,
-            Ok(h) if h <= -1.4 => 2,
             Ok(h) if h <= -1.2 => 1,
             Ok(_) => 0,
         };

@@ -185,7 +185,10 @@ fn experiment_section(ui: &mut egui::Ui, tuner: &Tuner, actions: &mut Vec<Action
     });
     if let (Some(d), Some(old)) = (&now.detection, &then.detection) {
         let rule = tuner.profile.health.alarm.rule.key();
-        ui.label(format!("alarm ({rule} rule) against {} fault window(s), grace {} s", d.windows, state.grace_s));
+        ui.label(format!(
+            "alarm ({rule} rule) against {} fault window(s), grace {} s",
+            d.windows, state.grace_s
+        ));
         moved(ui, "detection rate", d.rate, old.rate, Better::Higher, 2);
         moved(
             ui,
@@ -579,7 +582,11 @@ fn alarm_widgets(ui: &mut egui::Ui, a: &mut crate::settings::AlarmSettings) {
             ui.selectable_value(&mut a.rule, rule, rule.key());
         }
     });
-    let real = |ui: &mut egui::Ui, label: &str, value: &mut f64, range: std::ops::RangeInclusive<f64>, help: &str| {
+    let real = |ui: &mut egui::Ui,
+                label: &str,
+                value: &mut f64,
+                range: std::ops::RangeInclusive<f64>,
+                help: &str| {
         ui.horizontal(|ui| {
             let l = ui.label(label).on_hover_text(help);
             ui.add(egui::DragValue::new(value).speed(0.01).range(range).max_decimals(3)).labelled_by(l.id);
@@ -595,15 +602,33 @@ fn alarm_widgets(ui: &mut egui::Ui, a: &mut crate::settings::AlarmSettings) {
         AlarmKind::Persistence => {
             real(ui, "alarm p_on", &mut a.p_on, 0.0..=1.0, "one vital's P above this …");
             count(ui, "alarm ticks", &mut a.ticks, "… for this many consecutive ticks");
-            real(ui, "alarm p_off", &mut a.p_off, 0.0..=1.0, "clears once every vital's P is at or below this");
+            real(
+                ui,
+                "alarm p_off",
+                &mut a.p_off,
+                0.0..=1.0,
+                "clears once every vital's P is at or below this",
+            );
             a.p_off = a.p_off.min(a.p_on);
         }
         AlarmKind::Cusum => {
-            real(ui, "alarm cusum κ", &mut a.cusum_slack, 0.0..=1.0, "slack taken off each tick's excess of P over its reference");
+            real(
+                ui,
+                "alarm cusum κ",
+                &mut a.cusum_slack,
+                0.0..=1.0,
+                "slack taken off each tick's excess of P over its reference",
+            );
             real(ui, "alarm cusum h", &mut a.cusum_threshold, 0.01..=1000.0, "the sum that raises the alarm");
         }
         AlarmKind::Paper | AlarmKind::Suffering => {}
     }
     count(ui, "alarm clear ticks", &mut a.clear_ticks, "consecutive clear ticks before the alarm clears");
-    real(ui, "alarm min duration s", &mut a.min_duration_s, 0.0..=86_400.0, "once raised, held at least this long");
+    real(
+        ui,
+        "alarm min duration s",
+        &mut a.min_duration_s,
+        0.0..=86_400.0,
+        "once raised, held at least this long",
+    );
 }

@@ -18,10 +18,11 @@
 //!   the analysis cannot tell N yet, live): a STALE item turns the
 //!   aggregator's whole group to ERROR, so STALE there would show every robot in error at each
 //!   start.
-//! - **ERROR** (2) when the health is at or below `health.alarm_below` (the paper's −1.4, §VI),
-//!   or the tick's alarm holds by the other rule (the window's mean P(suffering) above
-//!   `health.alarm_p_above`, the case the entropy cannot see).
-//! - **WARN** (1) when the health is within [`WARN_MARGIN`] above the alarm level.
+//! - **ERROR** (2) when the alarm is raised at the tick (`health.alarm`: its rule, the paper's
+//!   −1.4 of §VI or another, and its latch; [`crate::alarm`]): what the robot is told, the same
+//!   as `/robot_vitals/alarm`.
+//! - **WARN** (1) when the health is within [`WARN_MARGIN`] above the alarm level, or below it
+//!   without the alarm (another rule, or a latch, holds it off).
 //! - **OK** (0) otherwise.
 //!
 //! Its `values` are the tick's row of the CSV export keyed by the CSV's column names
@@ -105,6 +106,13 @@ pub struct Float64 {
     pub data: f64,
 }
 
+/// `std_msgs/msg/Bool`: the alarm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Bool {
+    /// Raised.
+    pub data: bool,
+}
+
 /// A message as ROS 2 CDR (little endian, with its encapsulation header).
 pub fn to_cdr<T: Serialize>(message: &T) -> Vec<u8> {
     encode_cdr(message)
@@ -145,7 +153,8 @@ pub fn level(
         _ if silent => Level::Stale,
         None if warming_up => Level::Ok,
         None => Level::Stale,
-        Some(h) if alarm.is_some() || h <= alarm_below => Level::Error,
+        // ERROR is the alarm (its rule and latch, `health.alarm`): what the robot is told.
+        Some(_) if alarm.is_some() => Level::Error,
         Some(h) if h <= alarm_below + WARN_MARGIN => Level::Warn,
         Some(_) => Level::Ok,
     }
@@ -216,7 +225,12 @@ pub fn diagnostic_status(analysis: &Analysis, k: usize) -> DiagnosticStatus {
             let rule = alarm.map_or("", |r| r.name());
             format!("alarm ({rule} rule): a vital's P stays high (health {health_text})")
         }
-        Level::Error => format!("alarm: health {health_text} at or below {alarm_below}"),
+        Level::Error => format!("alarm: health {health_text} below {alarm_below}"),
+        Level::Warn if health.is_some_and(|h| h < alarm_below) => {
+            format!(
+                "health {health_text} below {alarm_below}, but the alarm (its rule and latch) is not raised"
+            )
+        }
         Level::Warn => format!("health {health_text}, within {WARN_MARGIN} of the alarm level {alarm_below}"),
         Level::Ok => format!("health {health_text}"),
     };
@@ -292,8 +306,12 @@ mod tests {
         assert_eq!(at(-1.2 + 1e-9), Level::Ok);
         assert_eq!(at(-1.2), Level::Warn);
         assert_eq!(at(-1.3), Level::Warn);
-        assert_eq!(at(-1.4), Level::Error);
-        assert_eq!(at(-2.0), Level::Error);
+        // Below the level without the alarm (another rule, or a latch that has not raised it)
+        // is a warning; ERROR is the alarm alone.
+        assert_eq!(at(-1.4), Level::Warn);
+        assert_eq!(at(-2.0), Level::Warn);
+        assert_eq!(level(Some(-2.0), Some(AlarmRule::Health), -1.4, false, false), Level::Error);
+        assert_eq!(level(Some(-0.5), Some(AlarmRule::Persistence), -1.4, false, false), Level::Error);
         // The other alarm rule is an error whatever the health; no health or a silent input
         // cannot be judged.
         assert_eq!(level(Some(-0.1), Some(AlarmRule::Suffering), -1.4, false, false), Level::Error);

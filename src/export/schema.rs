@@ -41,6 +41,8 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ),
     // The analysis export (src/export): one number per topic, and the health as diagnostics.
     ("std_msgs/Float64", "float64 data\n"),
+    // The alarm a robot acts on (`monitor`'s `/robot_vitals/alarm`).
+    ("std_msgs/Bool", "bool data\n"),
     ("diagnostic_msgs/KeyValue", "string key\nstring value\n"),
     (
         "diagnostic_msgs/DiagnosticStatus",

@@ -153,7 +153,8 @@ mod tests {
 
     /// The hashes the ROS 2 Jazzy message packages publish (their generated
     /// `get_type_hash`, what `ros2 topic info -v` prints), copied from there: not computed here.
-    const PUBLISHED: [(&str, &str); 8] = [
+    const PUBLISHED: [(&str, &str); 9] = [
+        ("std_msgs/msg/Bool", "RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9"),
         (
             "builtin_interfaces/msg/Time",
             "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",

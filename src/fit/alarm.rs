@@ -127,7 +127,13 @@ fn with_reference(mut alarm: AlarmSettings, reference: &indexmap::IndexMap<Strin
 }
 
 /// Each run's detection under `profile` with `alarm` (each analysis a working copy).
-fn score(runs: &mut [Analysis], windows: &[&[(f64, f64)]], profile: &Profile, alarm: &AlarmSettings, grace_s: f64) -> Vec<RunDetection> {
+fn score(
+    runs: &mut [Analysis],
+    windows: &[&[(f64, f64)]],
+    profile: &Profile,
+    alarm: &AlarmSettings,
+    grace_s: f64,
+) -> Vec<RunDetection> {
     let mut p = profile.clone();
     p.health.alarm = alarm.clone();
     runs.iter_mut()

@@ -175,7 +175,10 @@ pub struct Endpoint {
 /// bits, each little-endian (`memcpy` of the hash's halves on the little-endian machines ROS
 /// runs on).
 pub fn gid(token: &str) -> [u8; 16] {
-    let hash = xxhash_rust::xxh3::xxh3_128(token.as_bytes());
+    // twox-hash 1.6, with no features, as zenoh's lz4_flex already builds it: a crate for
+    // XXH3 that the build did not have, or another feature of one it has (xxhash-rust's xxh3,
+    // twox-hash 2's xxhash3_128, both used by Rerun), would rebuild the viewer's crates.
+    let hash = twox_hash::xxh3::hash128(token.as_bytes());
     let mut out = [0u8; 16];
     out[..8].copy_from_slice(&(hash as u64).to_le_bytes());
     out[8..].copy_from_slice(&((hash >> 64) as u64).to_le_bytes());
@@ -408,5 +411,24 @@ mod tests {
         assert_eq!(u64::from_le_bytes(empty[..8].try_into().unwrap()), 0x6001c324468d497f);
         assert_eq!(u64::from_le_bytes(empty[8..].try_into().unwrap()), 0x99aa06d3014798d8);
         assert_ne!(gid("@ros2_lv/0/a/0/1/MP"), gid("@ros2_lv/0/a/0/2/MP"));
+        // Every length class of XXH3-128 (≤ 16, 17–128, 129–240, > 240 bytes), against the
+        // reference C implementation (python-xxhash 3.5's xxh3_128_intdigest).
+        let token = "@ros2_lv/0/aac3178e146ba6f1fc6e6a4085e77f21/0/3/MS/%/%/robot_vitals/%odometry%filtered/nav_msgs::msg::dds_::Odometry_/RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0/::,10:,:,:,,";
+        let long = format!("{token}{}", "y".repeat(120));
+        let cases: [(&str, u128); 4] = [
+            ("a", 0xa96faf705af16834e6c632b61e964e1f),
+            (
+                "@ros2_lv/0/aac3178e146ba6f1fc6e6a4085e77f21/0/0/NN/%/%/robot_vitals",
+                0x8f5f2f9194ebc9ec1473f98fe8519afe,
+            ),
+            (&"x".repeat(200), 0x062dfbe359870f1a0f7bed28ebd8500d),
+            (&long, 0x42dc9f1c92d0e0a3b56e4ae5ffe8e5c3),
+        ];
+        for (input, want) in cases {
+            let g = gid(input);
+            let got = u128::from(u64::from_le_bytes(g[..8].try_into().unwrap()))
+                | (u128::from(u64::from_le_bytes(g[8..].try_into().unwrap())) << 64);
+            assert_eq!(got, want, "{} bytes", input.len());
+        }
     }
 }

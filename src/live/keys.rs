@@ -30,6 +30,9 @@ pub enum KeyFormat {
 /// [`type_hash`] computes (a test checks it).
 pub const FLOAT64_HASH: &str = "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a";
 
+/// `std_msgs/msg/Bool`'s RIHS01 type hash as rosidl publishes it (Jazzy).
+pub const BOOL_HASH: &str = "RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9";
+
 /// `diagnostic_msgs/msg/DiagnosticArray`'s RIHS01 type hash as rosidl publishes it (Jazzy).
 pub const DIAGNOSTIC_ARRAY_HASH: &str =
     "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e";
@@ -139,6 +142,7 @@ mod tests {
     #[test]
     fn the_published_types_hash_to_rosidls_values() {
         assert_eq!(type_hash("std_msgs/msg/Float64").as_deref(), Some(FLOAT64_HASH));
+        assert_eq!(type_hash("std_msgs/msg/Bool").as_deref(), Some(BOOL_HASH));
         assert_eq!(type_hash("diagnostic_msgs/msg/DiagnosticArray").as_deref(), Some(DIAGNOSTIC_ARRAY_HASH));
     }
 

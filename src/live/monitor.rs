@@ -296,7 +296,7 @@ pub fn run(
     })
 }
 
-/// The monitor's node with its two publishers and a subscription per profile topic (of the
+/// The monitor's node with its three publishers and a subscription per profile topic (of the
 /// type the profile's first role on it reads), named as `rmw_zenoh` names them.
 fn graph_entities(options: &MonitorOptions, live: &LiveSession, session: &zenoh::Session) -> Entities {
     let endpoint = |topic: &str, ros_type: &str, qos| Endpoint {
@@ -308,8 +308,10 @@ fn graph_entities(options: &MonitorOptions, live: &LiveSession, session: &zenoh:
     let publishers: Vec<Endpoint> = publish::TOPICS
         .iter()
         .map(|(topic, ty)| {
-            let qos =
-                if *topic == publish::DIAGNOSTICS_TOPIC { graph::DIAGNOSTICS_QOS } else { graph::HEALTH_QOS };
+            let qos = match *topic {
+                publish::DIAGNOSTICS_TOPIC | publish::ALARM_TOPIC => graph::DIAGNOSTICS_QOS,
+                _ => graph::HEALTH_QOS,
+            };
             endpoint(topic, ty, qos)
         })
         .collect();

@@ -6,10 +6,14 @@
 //!   time and stamped with that time: level OK, WARN, ERROR or STALE as the export sets it.
 //! - [`HEALTH_TOPIC`], `std_msgs/msg/Float64`, each tick whose health is defined (the CSV's
 //!   non-empty cells; a tick in the warm-up has no health, and a NaN would claim one).
+//! - [`ALARM_TOPIC`], `std_msgs/msg/Bool`, every tick: whether the alarm (`health.alarm`, its
+//!   rule and latch, [`crate::alarm`]) is raised, the signal a behaviour tree or a control
+//!   switcher acts on. Sent on every tick rather than on a change, so that a subscriber that
+//!   joins late knows the state within one tick without a transient-local cache.
 
 use super::engine::Step;
 use crate::analysis::Analysis;
-use crate::export::diagnostics::{self, Float64};
+use crate::export::diagnostics::{self, Bool, Float64};
 
 /// The diagnostics topic, the ROS convention.
 pub const DIAGNOSTICS_TOPIC: &str = crate::export::mcap::DIAGNOSTICS_TOPIC;
@@ -23,8 +27,15 @@ pub const DIAGNOSTIC_ARRAY: &str = "diagnostic_msgs/msg/DiagnosticArray";
 /// `std_msgs/msg/Float64`.
 pub const FLOAT64: &str = "std_msgs/msg/Float64";
 
+/// The alarm's topic.
+pub const ALARM_TOPIC: &str = "/robot_vitals/alarm";
+
+/// `std_msgs/msg/Bool`.
+pub const BOOL: &str = "std_msgs/msg/Bool";
+
 /// The topics published, with their types.
-pub const TOPICS: [(&str, &str); 2] = [(DIAGNOSTICS_TOPIC, DIAGNOSTIC_ARRAY), (HEALTH_TOPIC, FLOAT64)];
+pub const TOPICS: [(&str, &str); 3] =
+    [(DIAGNOSTICS_TOPIC, DIAGNOSTIC_ARRAY), (HEALTH_TOPIC, FLOAT64), (ALARM_TOPIC, BOOL)];
 
 /// One message to publish.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,8 +50,8 @@ pub struct Outgoing {
     pub payload: Vec<u8>,
 }
 
-/// The messages `step` of `analysis` makes, in time order: each tick's health, and each
-/// diagnostics array after the tick it carries.
+/// The messages `step` of `analysis` makes, in time order: each tick's health and alarm, and
+/// each diagnostics array after the tick it carries.
 pub fn messages(analysis: &Analysis, step: &Step) -> Vec<Outgoing> {
     let ticks = analysis.ticks();
     let health = analysis.health();
@@ -55,6 +66,13 @@ pub fn messages(analysis: &Analysis, step: &Step) -> Vec<Outgoing> {
                 payload: diagnostics::to_cdr(&Float64 { data: *h }),
             });
         }
+        let raised = analysis.alarms().get(k).copied().flatten().is_some();
+        out.push(Outgoing {
+            topic: 2,
+            time_ns: ticks.time_ns(k),
+            tick: k,
+            payload: diagnostics::to_cdr(&Bool { data: raised }),
+        });
         while let Some((d, tick)) = diagnostics.next_if(|(_, tick)| *tick <= k) {
             out.push(diagnostic(analysis, *d, *tick));
         }

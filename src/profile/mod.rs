@@ -531,7 +531,10 @@ fn check_alarm(a: &crate::settings::AlarmSettings) -> Result<(), (String, String
         }
     }
     if a.p_off > a.p_on {
-        return bad("p_off", format!("{} is above p_on {}: the alarm could never clear below where it rose", a.p_off, a.p_on));
+        return bad(
+            "p_off",
+            format!("{} is above p_on {}: the alarm could never clear below where it rose", a.p_off, a.p_on),
+        );
     }
     for (key, n) in [("ticks", a.ticks), ("clear_ticks", a.clear_ticks)] {
         if !(1..=100_000).contains(&n) {
@@ -568,17 +571,40 @@ fn write_alarm(out: &mut String, a: &crate::settings::AlarmSettings) {
     );
     let _ = writeln!(out, "    p_on: {}  # persistence: one vital's P above this ...", a.p_on);
     let _ = writeln!(out, "    ticks: {}  # persistence: ... for this many consecutive ticks", a.ticks);
-    let _ = writeln!(out, "    p_off: {}  # persistence: clears once every vital's P is at or below this", a.p_off);
-    let _ = writeln!(out, "    cusum_slack: {}  # cusum: κ, taken off each tick's excess of P over its reference", a.cusum_slack);
-    let _ = writeln!(out, "    cusum_threshold: {}  # cusum: h, the sum that raises the alarm", a.cusum_threshold);
+    let _ = writeln!(
+        out,
+        "    p_off: {}  # persistence: clears once every vital's P is at or below this",
+        a.p_off
+    );
+    let _ = writeln!(
+        out,
+        "    cusum_slack: {}  # cusum: κ, taken off each tick's excess of P over its reference",
+        a.cusum_slack
+    );
+    let _ = writeln!(
+        out,
+        "    cusum_threshold: {}  # cusum: h, the sum that raises the alarm",
+        a.cusum_threshold
+    );
     if a.reference.is_empty() {
-        let _ = writeln!(out, "    reference: {{}}  # cusum: each vital's nominal P (fit --alarm measures it); none: 0");
+        let _ = writeln!(
+            out,
+            "    reference: {{}}  # cusum: each vital's nominal P (fit --alarm measures it); none: 0"
+        );
     } else {
         let _ = writeln!(out, "    reference:  # cusum: each vital's nominal P (fit --alarm measures it)");
         for (id, r) in &a.reference {
             let _ = writeln!(out, "      {id}: {r}");
         }
     }
-    let _ = writeln!(out, "    clear_ticks: {}  # latch: consecutive clear ticks before it clears", a.clear_ticks);
-    let _ = writeln!(out, "    min_duration_s: {}  # latch: once raised, held at least this long", a.min_duration_s);
+    let _ = writeln!(
+        out,
+        "    clear_ticks: {}  # latch: consecutive clear ticks before it clears",
+        a.clear_ticks
+    );
+    let _ = writeln!(
+        out,
+        "    min_duration_s: {}  # latch: once raised, held at least this long",
+        a.min_duration_s
+    );
 }

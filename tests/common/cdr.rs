@@ -54,6 +54,15 @@ impl<'a> CdrReader<'a> {
 }
 
 /// A `std_msgs/msg/Float64` payload's value, every byte read.
+/// A `std_msgs/msg/Bool`: one octet, 0 or 1.
+pub fn decode_bool(data: &[u8]) -> bool {
+    let mut r = CdrReader::new(data);
+    let v = r.u8();
+    r.end();
+    assert!(v <= 1, "a Bool is 0 or 1, not {v}");
+    v == 1
+}
+
 pub fn decode_float64(data: &[u8]) -> f64 {
     let mut r = CdrReader::new(data);
     let v = r.f64();
