@@ -92,7 +92,7 @@ pub enum Command {
         #[arg(long, requires = "write_profile")]
         force: bool,
     },
-    /// Write a simulated Husky recording (ROS 2 MCAP), an experiment, or the sample data.
+    /// Write a simulated Husky or TurtleBot recording (ROS 2 MCAP), an experiment, or the sample data.
     Simulate(crate::sim::SimulateArgs),
     /// Score a whole experiment: one row per recording, Spearman's ρ(average health, T_comp)
     /// over the reached runs, and per label (the folder a recording sits in) the median and IQR.

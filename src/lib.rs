@@ -43,7 +43,8 @@
 //!   statistics they share. [`experiment`] holds a whole experiment's runs for the tuning
 //!   window and re-analyses them together, with the figures computed by `batch`'s and
 //!   `evaluate`'s own functions.
-//! - [`sim`] is a small kinematic simulator that writes real ROS 2 MCAP recordings.
+//! - [`sim`] is a small kinematic simulator (a Husky or a TurtleBot3) that writes real ROS 2
+//!   MCAP recordings.
 //! - `testkit` (feature `testkit`, and in this crate's unit tests) writes the small recordings
 //!   the tests and fuzz seeds read: messages in either encoding, MCAP, ROS 1 bags, rosbag2
 //!   `.db3` files and directories.

@@ -2,14 +2,19 @@
 
 use std::path::PathBuf;
 
-use super::{Scenario, SimConfig, Window};
+use super::{RobotModel, Scenario, SimConfig, Window};
 
-/// `robot-vitals simulate`: write a simulated Husky recording (ROS 2 MCAP).
+/// `robot-vitals simulate`: write a simulated Husky or TurtleBot recording (ROS 2 MCAP).
 #[derive(Debug, Clone, clap::Args)]
 pub struct SimulateArgs {
     /// The `.mcap` file to write (one run).
     #[arg(required_unless_present_any = ["experiment", "sample_data"])]
     pub out: Option<PathBuf>,
+    /// The robot: husky (the paper's Clearpath Husky, the husky profile's topics) or turtlebot
+    /// (a TurtleBot3 Burger with its LDS-01 in a hall at 0.4 × the size, the turtlebot
+    /// profile's topics). The shipped sample data is the Husky's whatever this says.
+    #[arg(long, value_enum, default_value_t = RobotModel::Husky)]
+    pub robot: RobotModel,
     /// nominal, laser-noise, uneven-terrain, high-friction, stuck, patrol, or a combination
     /// separated by commas (`laser-noise,uneven-terrain`).
     #[arg(long, short, default_value = "nominal")]
@@ -40,14 +45,16 @@ pub struct SimulateArgs {
     /// stuck: when the robot is held still, START:END in seconds [default: 10:25].
     #[arg(long)]
     pub stuck_window: Option<Window>,
-    /// The robot's cruising speed, m/s [default: 0.5, the Husky's].
+    /// The robot's cruising speed, m/s [default: the robot's: 0.5 Husky, 0.2 TurtleBot, which
+    /// cannot go above 0.22].
     #[arg(long)]
     pub speed: Option<f64>,
-    /// The laser's own range noise at all times (1σ), metres [default: 0.004, an LMS-111's].
+    /// The laser's own range noise at all times (1σ), metres [default: the laser's: 0.004 an
+    /// LMS-111's, 0.01 an LDS-01's].
     #[arg(long)]
     pub range_noise: Option<f64>,
     /// σ of the z-acceleration jolts on the flat floor while moving, m/s², as a lighter robot
-    /// takes them [default: 0, the Husky's].
+    /// takes them [default: the robot's: 0 Husky, 0.3 TurtleBot].
     #[arg(long)]
     pub floor_jolt: Option<f64>,
     /// Write an experiment into this directory instead: four levels of the scenario's
@@ -65,11 +72,12 @@ pub struct SimulateArgs {
 }
 
 impl SimulateArgs {
-    /// The configuration the flags describe, the defaults of [`SimConfig`] where a flag is
-    /// absent; [`SimConfig::validate`] checks it when it is simulated.
+    /// The configuration the flags describe, the robot's defaults ([`SimConfig::for_robot`])
+    /// where a flag is absent; [`SimConfig::validate`] checks it when it is simulated.
     pub fn config(&self) -> SimConfig {
-        let d = SimConfig::default();
+        let d = SimConfig::for_robot(self.robot);
         SimConfig {
+            robot: self.robot,
             scenario: self.scenario.clone(),
             seed: self.seed,
             duration_s: self.duration,

@@ -1,26 +1,30 @@
-//! A small kinematic simulator that writes ROS 2 MCAP recordings of a Husky driving to a goal,
-//! with the adverse conditions of the paper's experiments switched on at known times, so that
-//! the vitals can be checked against what happened and the tool can be tried without a robot.
+//! A small kinematic simulator that writes ROS 2 MCAP recordings of a robot (a Husky, or a
+//! TurtleBot3 Burger: [`SimConfig::robot`]) driving to a goal, with the adverse conditions of
+//! the paper's experiments switched on at known times, so that the vitals can be checked
+//! against what happened, a profile fitted to a robot (§III-F), and the tool tried without one.
 //!
-//! The robot (a unicycle, by default at the husky profile's 0.5 m/s) follows a fixed, collision-free lane
-//! through a walled hall with boxes and pillars ([`world::Arena::hall`]) from start to goal. It
-//! publishes exactly the husky profile's topics at the rates of the real robot: goal (once, and
-//! at each turn of a patrol), raw and fused odometry at 20 Hz, IMU at 50 Hz, a 541-beam
-//! LMS-111 scan at 10 Hz, each message's log time equal to its header stamp, the first at
-//! [`START_TIME_S`]. Another robot than the Husky is three settings away: its cruising speed,
-//! its laser's own noise, and the jolts a lighter body takes on the flat floor
+//! The robot (a unicycle, the Husky by default at the husky profile's 0.5 m/s) follows a fixed,
+//! collision-free lane through a walled hall with boxes and pillars ([`world::Arena::hall`])
+//! from start to goal. The Husky publishes exactly the husky profile's topics at the rates of
+//! the real robot: goal (once, and at each turn of a patrol), raw and fused odometry at 20 Hz,
+//! IMU at 50 Hz, a 541-beam LMS-111 scan at 10 Hz, each message's log time equal to its header
+//! stamp, the first at [`START_TIME_S`]. The TurtleBot publishes the turtlebot profile's topics
+//! with its 360-beam LDS-01 at 5 Hz, in the same hall at 0.4 × the size
+//! ([`platform::TURTLEBOT`] says what each of its constants is and where it comes from). On
+//! either, the cruising speed, the laser's own noise and the jolts of the flat floor can be set
 //! ([`SimConfig::speed_m_per_s`], [`SimConfig::range_noise_m`],
 //! [`SimConfig::floor_jolt_m_per_s2`]). Every random draw comes from a ChaCha8 stream of the
 //! seed, one stream per purpose, so a seed gives the same file byte for byte, and switching a
 //! condition on does not change the noise of the sensors it does not touch.
 //!
-//! - [`scenario`]: the conditions and their windows; [`world`]: the hall, ray casting and the
-//!   rough floor; [`robot`]: kinematics, controller, wheel odometry; [`sensors`]: the messages;
-//!   [`writer`]: the MCAP file; [`experiment`]: levels × trials and the sample
-//!   data; [`args`]: the `simulate` command's flags.
+//! - [`scenario`]: the conditions and their windows; [`platform`]: the robots; [`world`]: the
+//!   hall, ray casting and the rough floor; [`robot`]: kinematics, controller, wheel odometry;
+//!   [`sensors`]: the messages; [`writer`]: the MCAP file; [`experiment`]: levels × trials and
+//!   the sample data; [`args`]: the `simulate` command's flags.
 
 pub mod args;
 pub mod experiment;
+pub mod platform;
 pub mod robot;
 pub mod scenario;
 pub mod sensors;
@@ -36,11 +40,12 @@ use rand_distr::StandardNormal;
 
 pub use args::SimulateArgs;
 pub use experiment::{TrialReport, experiment, sample_data};
+pub use platform::RobotModel;
 pub use scenario::{Condition, Scenario, Window};
 
 use robot::{Controller, Effects, Robot};
 use sensors::ImuReading;
-use world::{Arena, Terrain};
+use world::Terrain;
 use writer::{Recorder, Topic};
 
 /// Log time of the first message, seconds since the epoch (June 2025).
@@ -48,10 +53,10 @@ pub const START_TIME_S: u64 = 1_750_000_000;
 /// The simulation step, nanoseconds (100 Hz): every sensor rate divides it.
 const STEP_NS: u64 = 10_000_000;
 const STEP_S: f64 = STEP_NS as f64 * 1e-9;
-/// Steps between IMU messages (50 Hz), odometry messages (20 Hz) and scans (10 Hz).
+/// Steps between IMU messages (50 Hz) and odometry messages (20 Hz); the laser's own rate is
+/// its [`platform::Laser::scan_every_steps`].
 const IMU_EVERY: u64 = 2;
 const ODOM_EVERY: u64 = 5;
-const SCAN_EVERY: u64 = 10;
 /// How long a point-to-point run goes on after the robot stops at its goal, seconds: a bag is
 /// stopped by hand a moment after the robot arrives.
 const AFTER_ARRIVAL_S: f64 = 2.0;
@@ -71,24 +76,25 @@ pub const SPEED_VARIATION: f64 = 0.04;
 pub const HEADING_VARIATION_RAD: f64 = 0.05;
 /// Longest recording the simulator writes, seconds (a day).
 pub const MAX_DURATION_S: f64 = 86_400.0;
-/// The husky profile's goal tolerance, metres: [`SimReport::goal_reached_s`] uses it so that it
-/// matches the T_comp the analysis finds (to within a tick).
+/// The husky profile's goal tolerance, metres: [`SimReport::goal_reached_s`] uses it (for the
+/// Husky; each robot's is its [`platform::Platform::goal_tolerance_m`]) so that it matches the
+/// T_comp the analysis finds (to within a tick).
 pub const GOAL_TOLERANCE_M: f64 = 0.5;
 /// On a rough patch the planner slows the robot to this fraction of its speed.
 pub const ROUGH_SPEED_FACTOR: f64 = 0.5;
-/// Jolts on a rough patch: the z acceleration is offset by a draw of this σ, m/s², held for a
-/// random 0.3–1.0 s (wheels climbing and dropping off bumps, the body pitching), with vibration
-/// of [`ROUGH_VIBRATION_M_PER_S2`] on top.
+/// The Husky's jolts on a rough patch: the z acceleration is offset by a draw of this σ, m/s²,
+/// held for a random 0.3–1.0 s (wheels climbing and dropping off bumps, the body pitching),
+/// with vibration of [`ROUGH_VIBRATION_M_PER_S2`] on top (another robot's: its
+/// [`platform::Body`]).
 pub const ROUGH_JOLT_M_PER_S2: f64 = 2.5;
-/// Vibration on a rough patch (1σ), m/s².
+/// The Husky's vibration on a rough patch (1σ), m/s².
 pub const ROUGH_VIBRATION_M_PER_S2: f64 = 0.3;
-/// The local planner's reaction to the laser: the shortest range within ±90° of ahead slows
-/// it linearly from full speed at `SLOW_MARGIN_M + SLOW_SPAN_M` to `MIN_CLEARANCE_FACTOR` of it
-/// at `SLOW_MARGIN_M`, so that the phantom close returns of a noisy laser slow the robot as they
-/// would through a costmap. The lane keeps 1.25 m from everything, above the full-speed range.
+/// The local planner's reaction to the laser ([`platform::Planner`]): the shortest range within
+/// ±90° of ahead slows it linearly from full speed at the robot's slow margin + span to
+/// `MIN_CLEARANCE_FACTOR` of it at the margin, so that the phantom close returns of a noisy
+/// laser slow the robot as they would through a costmap. The lane keeps 1.25 m (the Husky's)
+/// or 0.5 m (the TurtleBot's) from everything, above the full-speed range.
 const CLEARANCE_CONE_RAD: f64 = std::f64::consts::FRAC_PI_2;
-const SLOW_MARGIN_M: f64 = 0.5;
-const SLOW_SPAN_M: f64 = 0.6;
 const MIN_CLEARANCE_FACTOR: f64 = 0.2;
 /// Time constant of the planner's speed limit, seconds.
 const CLEARANCE_TAU_S: f64 = 0.5;
@@ -96,6 +102,8 @@ const CLEARANCE_TAU_S: f64 = 0.5;
 /// What to simulate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
+    /// The robot: its drive, sensors, topics and hall ([`RobotModel::platform`]).
+    pub robot: RobotModel,
     /// The conditions.
     pub scenario: Scenario,
     /// Seed of every random draw.
@@ -116,21 +124,26 @@ pub struct SimConfig {
     pub slip_window: Window,
     /// `stuck`: when the robot is held still.
     pub stuck_window: Window,
-    /// The robot's cruising speed on an open floor, m/s (the Husky's
-    /// [`robot::NOMINAL_SPEED_M_PER_S`]): another robot drives slower or faster.
+    /// The robot's cruising speed on an open floor, m/s (the robot's
+    /// [`platform::Platform::cruise_speed_m_per_s`]: the Husky's
+    /// [`robot::NOMINAL_SPEED_M_PER_S`], the TurtleBot's 0.2 m/s).
     pub speed_m_per_s: f64,
     /// The laser's own range noise at all times (1σ), metres (the LMS-111's
-    /// [`sensors::RANGE_NOISE_M`]): a cheaper laser is noisier without any fault.
+    /// [`sensors::RANGE_NOISE_M`], the LDS-01's 0.01 m): a cheaper laser is noisier without any
+    /// fault.
     pub range_noise_m: f64,
     /// σ of the z-acceleration jolts the robot takes on the *flat* floor while it moves, m/s²
-    /// (0 for the Husky, whose weight rides out the joints and grit of the floor): a lighter
-    /// robot bounces on them. Held for a random 0.3–1.0 s like the rough-patch jolts.
+    /// (0 for the Husky, whose weight rides out the joints and grit of the floor; 0.3 for the
+    /// TurtleBot): a lighter robot bounces on them. Held for a random 0.3–1.0 s like the
+    /// rough-patch jolts.
     pub floor_jolt_m_per_s2: f64,
 }
 
 impl Default for SimConfig {
+    /// The Husky's defaults.
     fn default() -> Self {
         Self {
+            robot: RobotModel::Husky,
             scenario: Scenario::nominal(),
             seed: 1,
             duration_s: None,
@@ -148,9 +161,23 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// The default configuration for `scenario`.
+    /// The default configuration for `scenario`, on the Husky.
     pub fn for_scenario(scenario: Scenario) -> Self {
         Self { scenario, ..Self::default() }
+    }
+
+    /// The default configuration of a nominal run of `robot`: its cruising speed, its laser's
+    /// own noise and its floor jolts; the windows, levels and seed the Husky's (the TurtleBot's
+    /// runs take the Husky's times, [`platform`]).
+    pub fn for_robot(robot: RobotModel) -> Self {
+        let p = robot.platform();
+        Self {
+            robot,
+            speed_m_per_s: p.cruise_speed_m_per_s,
+            range_noise_m: p.laser.own_noise_m,
+            floor_jolt_m_per_s2: p.body.floor_jolt_m_per_s2,
+            ..Self::default()
+        }
     }
 
     /// Refuses values the simulation cannot honour.
@@ -170,8 +197,13 @@ impl SimConfig {
         if !(0.0..1.0).contains(&self.slip) {
             return bad(format!("slip {}: expected 0 ≤ slip < 1", self.slip));
         }
-        if !(self.speed_m_per_s.is_finite() && self.speed_m_per_s >= 0.05 && self.speed_m_per_s <= 2.0) {
-            return bad(format!("speed {} m/s: expected 0.05–2 m/s", self.speed_m_per_s));
+        let top = self.robot.platform().top_speed_m_per_s.unwrap_or(2.0);
+        if !(self.speed_m_per_s.is_finite() && self.speed_m_per_s >= 0.05 && self.speed_m_per_s <= top) {
+            return bad(format!(
+                "speed {} m/s: expected 0.05–{top} m/s for the {}",
+                self.speed_m_per_s,
+                self.robot.name()
+            ));
         }
         if !(self.range_noise_m.is_finite() && (0.0..=1.0).contains(&self.range_noise_m)) {
             return bad(format!("range noise {} m: expected 0–1 m", self.range_noise_m));
@@ -243,6 +275,8 @@ pub struct Episode {
 pub struct SimReport {
     /// The file.
     pub path: PathBuf,
+    /// The robot.
+    pub robot: RobotModel,
     /// The scenario, as named on the command line.
     pub scenario: String,
     /// The seed.
@@ -255,8 +289,9 @@ pub struct SimReport {
     pub size_bytes: u64,
     /// Goal messages written.
     pub goals: usize,
-    /// When the robot first came within [`GOAL_TOLERANCE_M`] of the last goal after it was
-    /// sent, seconds; `None` if it did not.
+    /// When the robot first came within its profile's goal tolerance
+    /// ([`platform::Platform::goal_tolerance_m`], the Husky's [`GOAL_TOLERANCE_M`]) of the last
+    /// goal after it was sent, seconds; `None` if it did not.
     pub goal_reached_s: Option<f64>,
     /// What happened when, in order of start.
     pub episodes: Vec<Episode>,
@@ -265,13 +300,14 @@ pub struct SimReport {
 impl fmt::Display for SimReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let reached = match self.goal_reached_s {
-            Some(t) => format!("goal within {GOAL_TOLERANCE_M} m at {t:.1} s"),
+            Some(t) => format!("goal within {} m at {t:.1} s", self.robot.platform().goal_tolerance_m),
             None => "goal not reached".into(),
         };
         writeln!(
             f,
-            "wrote {} ({}, seed {}): {:.1} s, {} messages, {} goal(s), {:.2} MB; {reached}",
+            "wrote {} ({}{}, seed {}): {:.1} s, {} messages, {} goal(s), {:.2} MB; {reached}",
             self.path.display(),
+            robot_prefix(self.robot),
             self.scenario,
             self.seed,
             self.duration_s,
@@ -283,6 +319,15 @@ impl fmt::Display for SimReport {
             writeln!(f, "  {:>7.1} s – {:>7.1} s  {}: {}", e.start_s, e.end_s, e.condition.name(), e.detail)?;
         }
         Ok(())
+    }
+}
+
+/// `turtlebot, ` before the scenario where a report or a fault file names it; nothing for the
+/// Husky, whose lines read as they always have.
+fn robot_prefix(robot: RobotModel) -> String {
+    match robot {
+        RobotModel::Husky => String::new(),
+        other => format!("{}, ", other.name()),
     }
 }
 
@@ -401,26 +446,36 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
     let scenario = &config.scenario;
     let patrol = scenario.has(Condition::Patrol);
     let limit_s = config.duration_s.unwrap_or(DEFAULT_LIMIT_S);
-    let arena = Arena::hall();
+    let platform = config.robot.platform();
+    let (laser, body, planner) = (&platform.laser, &platform.body, &platform.planner);
+    let arena = (platform.arena)();
     let mut rng = Streams::new(config.seed);
     let share = if scenario.has(Condition::UnevenTerrain) { config.terrain_share } else { 0.0 };
     let terrain = Terrain::new(&arena, share, &mut rng.terrain);
 
-    let mut recorder = Recorder::create(path)?;
+    let mut recorder = Recorder::create(path, &platform.topics)?;
     let heading = (arena.goal_m[1] - arena.start_m[1]).atan2(arena.goal_m[0] - arena.start_m[0]);
     // This trial's own driver: a cruising speed and a starting heading a little off the
     // nominal ones, so that clean runs of different seeds differ by more than the planner's
     // start delay (and their T_comp are not all tied).
     let variation = TrialVariation::draw(&mut rng.trial);
     let mut robot = Robot::at(arena.start_m, heading + variation.heading_offset_rad);
-    let speed = config.speed_m_per_s * variation.speed_factor;
-    let mut control = Controller { from_m: arena.start_m, goal_m: arena.goal_m, speed_m_per_s: speed };
+    robot.kinematics = platform.kinematics;
+    let mut speed = config.speed_m_per_s * variation.speed_factor;
+    if let Some(top) = platform.top_speed_m_per_s {
+        // A driver's faster day cannot make the motors turn faster than they can.
+        speed = speed.min(top);
+    }
+    let kinematics = platform.kinematics;
+    let mut control =
+        Controller { from_m: arena.start_m, goal_m: arena.goal_m, speed_m_per_s: speed, kinematics };
     let mut clearance_factor = 1.0;
-    let mut jolts = Jolts::new(ROUGH_JOLT_M_PER_S2, ROUGH_VIBRATION_M_PER_S2);
+    let mut jolts = Jolts::new(body.rough_jolt_m_per_s2, body.rough_vibration_m_per_s2);
     // A light robot's bouncing on the flat floor, from its own stream so that it leaves every
     // other draw as it was (and the Husky's recordings byte for byte the same).
     let floor_jolt = config.floor_jolt_m_per_s2;
-    let mut floor_jolts = Jolts::new(floor_jolt, floor_jolt * ROUGH_VIBRATION_M_PER_S2 / ROUGH_JOLT_M_PER_S2);
+    let mut floor_jolts =
+        Jolts::new(floor_jolt, floor_jolt * body.rough_vibration_m_per_s2 / body.rough_jolt_m_per_s2);
     let mut goals = 0usize;
     let mut goal_sent_s = 0.0;
     let mut planned_s = 0.0;
@@ -438,10 +493,10 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
             break;
         }
         last_s = t_s;
-        let at_goal = robot.distance_to(control.goal_m) < robot::STOP_TOLERANCE_M;
+        let at_goal = robot.distance_to(control.goal_m) < kinematics.stop_tolerance_m;
         if step == 0 || (patrol && at_goal) {
             if step > 0 {
-                control = Controller { from_m: control.goal_m, goal_m: control.from_m, speed_m_per_s: speed };
+                control = Controller { from_m: control.goal_m, goal_m: control.from_m, ..control };
             }
             let yaw = (control.goal_m[1] - control.from_m[1]).atan2(control.goal_m[0] - control.from_m[0]);
             recorder.write(Topic::Goal, t_ns, &sensors::goal(t_ns, control.goal_m, yaw))?;
@@ -454,7 +509,7 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
         }
         if goal_reached_s.is_none()
             && t_s >= goal_sent_s
-            && robot.distance_to(control.goal_m) <= GOAL_TOLERANCE_M
+            && robot.distance_to(control.goal_m) <= platform.goal_tolerance_m
         {
             goal_reached_s = Some(t_s);
         }
@@ -504,19 +559,20 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
             );
             recorder.write(Topic::FusedOdometry, t_ns, &fused)?;
         }
-        if step.is_multiple_of(SCAN_EVERY) {
+        if step.is_multiple_of(laser.scan_every_steps) {
             let scale = if scenario.has(Condition::LaserNoise) && config.noise_window.contains(t_s) {
                 config.noise_scale_m
             } else {
                 0.0
             };
             let noise = sensors::RangeNoise { own_m: config.range_noise_m, scale };
-            let ranges = sensors::scan_ranges(&arena, &robot.truth, noise, &mut rng.laser);
-            let ahead = sensors::clearance_ahead_m(&ranges, CLEARANCE_CONE_RAD);
-            let target = ((ahead - SLOW_MARGIN_M) / SLOW_SPAN_M).clamp(MIN_CLEARANCE_FACTOR, 1.0);
-            let period_s = SCAN_EVERY as f64 * STEP_S;
+            let ranges = sensors::scan_ranges(&arena, &robot.truth, laser, noise, &mut rng.laser);
+            let ahead = sensors::clearance_ahead_m(&ranges, laser, CLEARANCE_CONE_RAD);
+            let target =
+                ((ahead - planner.slow_margin_m) / planner.slow_span_m).clamp(MIN_CLEARANCE_FACTOR, 1.0);
+            let period_s = laser.scan_every_steps as f64 * STEP_S;
             clearance_factor += (target - clearance_factor) * (1.0 - (-period_s / CLEARANCE_TAU_S).exp());
-            let scan = sensors::laser_scan(t_ns, ranges, period_s);
+            let scan = sensors::laser_scan(t_ns, laser, ranges, period_s);
             recorder.write(Topic::Scan, t_ns, &scan)?;
         }
 
@@ -547,6 +603,7 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
         std::fs::metadata(path).map_err(|source| SimError::Io { path: path.to_owned(), source })?.len();
     Ok(SimReport {
         path: path.to_owned(),
+        robot: config.robot,
         scenario: scenario.to_string(),
         seed: config.seed,
         duration_s,
@@ -590,8 +647,9 @@ pub fn write_fault_windows(report: &SimReport) -> Result<PathBuf, SimError> {
         fault_windows(report).iter().map(|(a, b)| format!("[{}, {}]", round(*a), round(*b))).collect();
     let name = report.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let text = format!(
-        "# {name} ({}, seed {}): when the run was degraded, [start_s, end_s] in seconds since the\n\
+        "# {name} ({}{}, seed {}): when the run was degraded, [start_s, end_s] in seconds since the\n\
          # first goal message, from the simulation's own schedule.\n[{}]\n",
+        robot_prefix(report.robot),
         report.scenario,
         report.seed,
         pairs.join(", ")

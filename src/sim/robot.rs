@@ -1,24 +1,32 @@
-//! The robot: a Husky-like unicycle with acceleration limits, a pure-pursuit controller along
-//! the straight leg from its last goal to the next, and its wheel odometry.
+//! The robot: a unicycle with acceleration limits (the Husky's, or another robot's
+//! [`Kinematics`]), a pure-pursuit controller along the straight leg from its last goal to the
+//! next, and its wheel odometry.
 
+pub use super::platform::Kinematics;
 use crate::recording::Pose2;
 
 /// The Husky's nominal speed, m/s (the husky profile's `robot.nominal_speed`).
 pub const NOMINAL_SPEED_M_PER_S: f64 = 0.5;
-/// Linear acceleration limit, m/s².
+/// The Husky's linear acceleration limit, m/s².
 pub const MAX_ACCEL_M_PER_S2: f64 = 1.0;
-/// Yaw rate limit, rad/s.
+/// The Husky's yaw rate limit, rad/s.
 pub const MAX_YAW_RATE_RAD_PER_S: f64 = 1.0;
-/// Yaw acceleration limit, rad/s².
+/// The Husky's yaw acceleration limit, rad/s².
 pub const MAX_YAW_ACCEL_RAD_PER_S2: f64 = 2.0;
-/// The robot stops within this distance of its goal, metres (move_base's xy_goal_tolerance).
+/// The Husky stops within this distance of its goal, metres (move_base's xy_goal_tolerance).
 pub const STOP_TOLERANCE_M: f64 = 0.2;
-/// Pure-pursuit lookahead along the leg, metres.
-const LOOKAHEAD_M: f64 = 1.0;
+/// The Husky's drive and path follower: the limits above, a 1 m lookahead and a 0.5 m/s²
+/// approach.
+pub const HUSKY_KINEMATICS: Kinematics = Kinematics {
+    max_accel_m_per_s2: MAX_ACCEL_M_PER_S2,
+    max_yaw_rate_rad_per_s: MAX_YAW_RATE_RAD_PER_S,
+    max_yaw_accel_rad_per_s2: MAX_YAW_ACCEL_RAD_PER_S2,
+    stop_tolerance_m: STOP_TOLERANCE_M,
+    lookahead_m: 1.0,
+    approach_decel_m_per_s2: 0.5,
+};
 /// Heading gain of the pure pursuit, (rad/s) per rad.
 const HEADING_GAIN_PER_S: f64 = 1.5;
-/// Deceleration assumed when approaching the goal, m/s².
-const APPROACH_DECEL_M_PER_S2: f64 = 0.5;
 /// While turning towards a goal behind it the robot creeps forward at this fraction of its
 /// nominal speed instead of spinning on the spot, as a diff-drive local planner does.
 const MIN_TURN_SPEED_FRACTION: f64 = 0.2;
@@ -46,6 +54,8 @@ pub struct Effects {
 /// The robot's state: truth, wheel odometry and the speeds the wheels turn at.
 #[derive(Debug, Clone)]
 pub struct Robot {
+    /// Its drive's limits.
+    pub kinematics: Kinematics,
     /// The true pose.
     pub truth: Pose2,
     /// The pose the raw wheel odometry integrates.
@@ -63,10 +73,12 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// A robot at rest at `position_m`, heading `yaw_rad`, its odometry at the truth.
+    /// A robot with the Husky's drive at rest at `position_m`, heading `yaw_rad`, its odometry
+    /// at the truth; set [`Robot::kinematics`] for another drive.
     pub fn at(position_m: [f64; 2], yaw_rad: f64) -> Self {
         let pose = Pose2 { x: position_m[0], y: position_m[1], yaw: yaw_rad };
         Self {
+            kinematics: HUSKY_KINEMATICS,
             truth: pose,
             raw: pose,
             wheel_v_m_per_s: 0.0,
@@ -84,9 +96,9 @@ impl Robot {
 
     /// Advances by `dt_s` towards the commanded speeds, under `effects`.
     pub fn step(&mut self, dt_s: f64, command: Command, effects: Effects) {
-        let max_dv = MAX_ACCEL_M_PER_S2 * dt_s;
+        let max_dv = self.kinematics.max_accel_m_per_s2 * dt_s;
         self.wheel_v_m_per_s += (command.v_m_per_s - self.wheel_v_m_per_s).clamp(-max_dv, max_dv);
-        let max_dw = MAX_YAW_ACCEL_RAD_PER_S2 * dt_s;
+        let max_dw = self.kinematics.max_yaw_accel_rad_per_s2 * dt_s;
         self.wheel_omega_rad_per_s +=
             (command.omega_rad_per_s - self.wheel_omega_rad_per_s).clamp(-max_dw, max_dw);
         if effects.held {
@@ -133,18 +145,21 @@ pub struct Controller {
     pub goal_m: [f64; 2],
     /// The cruising speed on an open floor, m/s ([`NOMINAL_SPEED_M_PER_S`] for the Husky).
     pub speed_m_per_s: f64,
+    /// The drive's limits and the follower's distances.
+    pub kinematics: Kinematics,
 }
 
 impl Controller {
     /// The command at `pose`, its speed scaled by `speed_factor` (0–1: the terrain and the
-    /// clearance the laser reports); zero once within [`STOP_TOLERANCE_M`] of the goal.
+    /// clearance the laser reports); zero once within the stop tolerance of the goal.
     pub fn command(&self, pose: &Pose2, speed_factor: f64) -> Command {
+        let k = &self.kinematics;
         let to_goal = [self.goal_m[0] - pose.x, self.goal_m[1] - pose.y];
         let distance = to_goal[0].hypot(to_goal[1]);
-        if distance < STOP_TOLERANCE_M {
+        if distance < k.stop_tolerance_m {
             return Command::default();
         }
-        let target = if distance <= LOOKAHEAD_M {
+        let target = if distance <= k.lookahead_m {
             self.goal_m
         } else {
             let leg = [self.goal_m[0] - self.from_m[0], self.goal_m[1] - self.from_m[1]];
@@ -152,12 +167,12 @@ impl Controller {
             let dir = [leg[0] / length, leg[1] / length];
             let along =
                 ((pose.x - self.from_m[0]) * dir[0] + (pose.y - self.from_m[1]) * dir[1]).clamp(0.0, length);
-            let ahead = (along + LOOKAHEAD_M).min(length);
+            let ahead = (along + k.lookahead_m).min(length);
             [self.from_m[0] + ahead * dir[0], self.from_m[1] + ahead * dir[1]]
         };
         let error = wrap_angle((target[1] - pose.y).atan2(target[0] - pose.x) - pose.yaw);
-        let omega = (HEADING_GAIN_PER_S * error).clamp(-MAX_YAW_RATE_RAD_PER_S, MAX_YAW_RATE_RAD_PER_S);
-        let approach = (2.0 * APPROACH_DECEL_M_PER_S2 * (distance - STOP_TOLERANCE_M)).max(0.0).sqrt();
+        let omega = (HEADING_GAIN_PER_S * error).clamp(-k.max_yaw_rate_rad_per_s, k.max_yaw_rate_rad_per_s);
+        let approach = (2.0 * k.approach_decel_m_per_s2 * (distance - k.stop_tolerance_m)).max(0.0).sqrt();
         let turning = error.cos().max(MIN_TURN_SPEED_FRACTION);
         let v = self.speed_m_per_s * speed_factor.clamp(0.0, 1.0) * turning;
         Command { v_m_per_s: v.min(approach.max(0.05)), omega_rad_per_s: omega }
@@ -171,7 +186,12 @@ mod tests {
     #[test]
     fn the_controller_drives_a_straight_leg_to_the_goal_and_stops() {
         let (from, goal) = ([1.5, 1.25], [11.5, 1.25]);
-        let control = Controller { from_m: from, goal_m: goal, speed_m_per_s: NOMINAL_SPEED_M_PER_S };
+        let control = Controller {
+            from_m: from,
+            goal_m: goal,
+            speed_m_per_s: NOMINAL_SPEED_M_PER_S,
+            kinematics: HUSKY_KINEMATICS,
+        };
         let mut robot = Robot::at(from, 0.0);
         let mut t = 0.0;
         while robot.distance_to(goal) >= STOP_TOLERANCE_M && t < 60.0 {

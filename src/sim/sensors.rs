@@ -1,10 +1,11 @@
-//! The simulated sensors and the ROS messages they publish: the SICK LMS-111 laser, the IMU,
-//! the two odometries and the goal.
+//! The simulated sensors and the ROS messages they publish: the laser (the Husky's SICK
+//! LMS-111, or another robot's [`Laser`]), the IMU, the two odometries and the goal.
 
 use rand::Rng as _;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+pub use super::platform::Laser;
 use super::world::Arena;
 use crate::recording::Pose2;
 use crate::recording::messages::{
@@ -24,6 +25,18 @@ pub const RANGE_MIN_M: f64 = 0.05;
 pub const RANGE_MAX_M: f64 = 20.0;
 /// The laser's own range noise (1σ), metres: a few millimetres, as an LMS-111 indoors.
 pub const RANGE_NOISE_M: f64 = 0.004;
+/// The Husky's SICK LMS-111: the constants above, 10 Hz, a whole turn of 720 half-degree steps.
+pub const LMS_111: Laser = Laser {
+    beams: BEAMS,
+    angle_min_rad: ANGLE_MIN_RAD,
+    angle_increment_rad: ANGLE_INCREMENT_RAD,
+    range_min_m: RANGE_MIN_M,
+    range_max_m: RANGE_MAX_M,
+    scan_every_steps: 10,
+    beams_per_turn: 720.0,
+    own_noise_m: RANGE_NOISE_M,
+    frame_id: "front_laser",
+};
 /// Standard gravity, m/s²: what the IMU's z axis reads at rest.
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 /// The IMU's accelerometer noise (1σ), m/s².
@@ -53,19 +66,26 @@ impl RangeNoise {
     }
 }
 
-/// One scan from `pose`: ray-cast ranges with Gaussian noise of σ `noise.sigma_m(r)` at true
-/// range r, in whole millimetres, clipped to the sensor's range [`RANGE_MIN_M`, `RANGE_MAX_M`]
-/// (a beam that hits something reports a range, however noisy); beams with no return within
-/// the range are `inf`.
-pub fn scan_ranges(arena: &Arena, pose: &Pose2, noise: RangeNoise, rng: &mut ChaCha8Rng) -> Vec<f32> {
-    (0..BEAMS)
+/// One scan of `laser` from `pose`: ray-cast ranges with Gaussian noise of σ
+/// `noise.sigma_m(r)` at true range r, in whole millimetres, clipped to the sensor's range
+/// [`Laser::range_min_m`, `Laser::range_max_m`] (a beam that hits something reports a range,
+/// however noisy); beams with no return within the range are `inf`.
+pub fn scan_ranges(
+    arena: &Arena,
+    pose: &Pose2,
+    laser: &Laser,
+    noise: RangeNoise,
+    rng: &mut ChaCha8Rng,
+) -> Vec<f32> {
+    (0..laser.beams)
         .map(|i| {
-            let angle = pose.yaw + ANGLE_MIN_RAD + i as f64 * ANGLE_INCREMENT_RAD;
-            match arena.cast([pose.x, pose.y], angle, RANGE_MAX_M) {
+            let angle = pose.yaw + laser.angle_min_rad + i as f64 * laser.angle_increment_rad;
+            match arena.cast([pose.x, pose.y], angle, laser.range_max_m) {
                 Some(r) => {
-                    let noisy = (r + noise.sigma_m(r) * normal(rng)).clamp(RANGE_MIN_M, RANGE_MAX_M);
-                    // Whole millimetres, as the LMS-111 reports them (which also lets zstd
-                    // compress the scans by a third).
+                    let noisy =
+                        (r + noise.sigma_m(r) * normal(rng)).clamp(laser.range_min_m, laser.range_max_m);
+                    // Whole millimetres, as the LMS-111 and the LDS-01 report them (which also
+                    // lets zstd compress the scans by a third).
                     ((noisy * 1000.0).round() / 1000.0) as f32
                 }
                 None => f32::INFINITY,
@@ -74,13 +94,20 @@ pub fn scan_ranges(arena: &Arena, pose: &Pose2, noise: RangeNoise, rng: &mut Cha
         .collect()
 }
 
-/// The shortest valid range within ±`half_cone_rad` of straight ahead, metres: what the local
-/// planner slows down for.
-pub fn clearance_ahead_m(ranges: &[f32], half_cone_rad: f64) -> f64 {
+/// The shortest valid range of a scan of `laser` within ±`half_cone_rad` of straight ahead,
+/// metres: what the local planner slows down for.
+pub fn clearance_ahead_m(ranges: &[f32], laser: &Laser, half_cone_rad: f64) -> f64 {
+    let pi = std::f64::consts::PI;
     ranges
         .iter()
         .enumerate()
-        .filter(|(i, _)| (ANGLE_MIN_RAD + *i as f64 * ANGLE_INCREMENT_RAD).abs() <= half_cone_rad)
+        .filter(|(i, _)| {
+            let angle = laser.angle_min_rad + *i as f64 * laser.angle_increment_rad;
+            // A laser that scans the whole turn from straight ahead (the LDS-01) numbers the
+            // beams on its right from 180° to 360°: those are −180° to 0°.
+            let angle = if angle > pi { angle - 2.0 * pi } else { angle };
+            angle.abs() <= half_cone_rad
+        })
         .map(|(_, r)| *r as f64)
         .filter(|r| r.is_finite())
         .fold(f64::INFINITY, f64::min)
@@ -164,19 +191,19 @@ pub fn imu(time_ns: u64, reading: &ImuReading, rng: &mut ChaCha8Rng) -> Imu<Head
     }
 }
 
-/// A laser scan message with `ranges` (no intensities: the vitals do not read them, and they
-/// would double the file).
-pub fn laser_scan(time_ns: u64, ranges: Vec<f32>, scan_period_s: f64) -> LaserScan<Header2> {
+/// A laser scan message of `laser` with `ranges` (no intensities: the vitals do not read them,
+/// and they would double the file).
+pub fn laser_scan(time_ns: u64, laser: &Laser, ranges: Vec<f32>, scan_period_s: f64) -> LaserScan<Header2> {
     LaserScan {
-        header: header(time_ns, "front_laser"),
-        angle_min: ANGLE_MIN_RAD as f32,
-        angle_max: (ANGLE_MIN_RAD + (BEAMS - 1) as f64 * ANGLE_INCREMENT_RAD) as f32,
-        angle_increment: ANGLE_INCREMENT_RAD as f32,
-        // The LMS-111 sweeps 360° per period, 270° of it measured.
-        time_increment: (scan_period_s / 720.0) as f32,
+        header: header(time_ns, laser.frame_id),
+        angle_min: laser.angle_min_rad as f32,
+        angle_max: (laser.angle_min_rad + (laser.beams - 1) as f64 * laser.angle_increment_rad) as f32,
+        angle_increment: laser.angle_increment_rad as f32,
+        // The head turns once per period; the LMS-111 measures 270° of it.
+        time_increment: (scan_period_s / laser.beams_per_turn) as f32,
         scan_time: scan_period_s as f32,
-        range_min: RANGE_MIN_M as f32,
-        range_max: RANGE_MAX_M as f32,
+        range_min: laser.range_min_m as f32,
+        range_max: laser.range_max_m as f32,
         ranges,
         intensities: Vec::new(),
     }
@@ -208,15 +235,16 @@ mod tests {
     fn a_scan_has_541_beams_over_270_degrees_and_sees_the_south_wall() {
         let arena = Arena::hall();
         let pose = Pose2 { x: arena.start_m[0], y: arena.start_m[1], yaw: 0.0 };
-        let ranges = scan_ranges(&arena, &pose, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
+        let ranges =
+            scan_ranges(&arena, &pose, &LMS_111, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(ranges.len(), BEAMS);
-        let msg = laser_scan(0, ranges.clone(), 0.1);
+        let msg = laser_scan(0, &LMS_111, ranges.clone(), 0.1);
         assert!((msg.angle_max - 2.356_194).abs() < 1e-5 && (msg.angle_min + 2.356_194).abs() < 1e-5);
         // Beam 90 points at −90°: straight at the south wall, 1.25 m away.
         assert!((ranges[90] - 1.25).abs() < 1e-5, "{}", ranges[90]);
         // Straight ahead the east wall is 22.5 m away: no return.
         assert!(ranges[270].is_infinite());
-        assert!((clearance_ahead_m(&ranges, 1.0) - 1.25 / 1.0f64.sin()).abs() < 0.02);
+        assert!((clearance_ahead_m(&ranges, &LMS_111, 1.0) - 1.25 / 1.0f64.sin()).abs() < 0.02);
     }
 
     #[test]
@@ -226,10 +254,12 @@ mod tests {
         // with σ = hypot(own, scale·r), and a large scale with the sensor's ends.
         let arena = Arena::hall();
         let pose = Pose2 { x: arena.start_m[0], y: arena.start_m[1], yaw: 0.0 };
-        let clean = scan_ranges(&arena, &pose, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
+        let clean =
+            scan_ranges(&arena, &pose, &LMS_111, RangeNoise::default(), &mut ChaCha8Rng::seed_from_u64(1));
         let noise = RangeNoise { own_m: 0.004, scale: 0.1 };
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let scans: Vec<Vec<f32>> = (0..400).map(|_| scan_ranges(&arena, &pose, noise, &mut rng)).collect();
+        let scans: Vec<Vec<f32>> =
+            (0..400).map(|_| scan_ranges(&arena, &pose, &LMS_111, noise, &mut rng)).collect();
         let far = (0..BEAMS).filter(|i| clean[*i] < 8.0).max_by(|a, b| clean[*a].total_cmp(&clean[*b]));
         let far = far.expect("a finite beam");
         for beam in [90, far] {
@@ -245,7 +275,7 @@ mod tests {
             );
         }
         assert!((noise.sigma_m(10.0) - 0.004f64.hypot(1.0)).abs() < 1e-12);
-        let wild = scan_ranges(&arena, &pose, RangeNoise { own_m: 0.0, scale: 2.0 }, &mut rng);
+        let wild = scan_ranges(&arena, &pose, &LMS_111, RangeNoise { own_m: 0.0, scale: 2.0 }, &mut rng);
         assert!(wild.iter().filter(|r| r.is_finite()).all(|r| (0.05..=20.0).contains(r)));
         assert_eq!(
             wild.iter().filter(|r| r.is_finite()).count(),

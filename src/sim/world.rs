@@ -40,6 +40,8 @@ pub struct Arena {
     pub start_m: [f64; 2],
     /// Where the goal is (x, y), metres.
     pub goal_m: [f64; 2],
+    /// Side of a floor cell of uneven terrain ([`Terrain`]), metres.
+    pub floor_cell_m: f64,
 }
 
 impl Arena {
@@ -62,7 +64,42 @@ impl Arena {
             Pillar { centre_m: [14.0, 5.5], radius_m: 0.3 },
             Pillar { centre_m: [19.0, 6.5], radius_m: 0.4 },
         ];
-        Self { width_m: 24.0, depth_m: 8.0, blocks, pillars, start_m: [1.5, lane_y], goal_m: [21.0, lane_y] }
+        Self {
+            width_m: 24.0,
+            depth_m: 8.0,
+            blocks,
+            pillars,
+            start_m: [1.5, lane_y],
+            goal_m: [21.0, lane_y],
+            floor_cell_m: Terrain::CELL_M,
+        }
+    }
+
+    /// The TurtleBot's hall: [`Arena::hall`] with every distance scaled by
+    /// [`TURTLEBOT_SCALE`](super::platform::TURTLEBOT_SCALE): 9.6 m × 3.2 m, the lane 0.5 m from
+    /// the south wall and the boxes, the north wall 2.7 m from it (inside the LDS-01's 3.5 m),
+    /// 7.8 m from start to goal, floor cells of 0.8 m. At 0.4 × the Husky's speed a run takes the
+    /// Husky's time, and the laser sees its hall at its own scale as the Husky sees its own.
+    pub fn small_hall() -> Self {
+        Self::hall().scaled(super::platform::TURTLEBOT_SCALE)
+    }
+
+    /// This arena with every distance multiplied by `factor`.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let p = |v: [f64; 2]| [v[0] * factor, v[1] * factor];
+        Self {
+            width_m: self.width_m * factor,
+            depth_m: self.depth_m * factor,
+            blocks: self.blocks.iter().map(|b| Block { min_m: p(b.min_m), max_m: p(b.max_m) }).collect(),
+            pillars: self
+                .pillars
+                .iter()
+                .map(|c| Pillar { centre_m: p(c.centre_m), radius_m: c.radius_m * factor })
+                .collect(),
+            start_m: p(self.start_m),
+            goal_m: p(self.goal_m),
+            floor_cell_m: self.floor_cell_m * factor,
+        }
     }
 
     /// Distance from `origin` along `angle_rad` (from the x axis) to the first surface, metres;
@@ -143,18 +180,23 @@ pub struct Terrain {
 }
 
 impl Terrain {
-    /// Side of a floor cell, metres: crossing a patch at the rough-terrain speed takes about as
-    /// long as the health window (ten one-second ticks), as a stretch of rough ground would.
+    /// Side of a floor cell of the Husky's hall, metres: crossing a patch at the rough-terrain
+    /// speed takes about as long as the health window (ten one-second ticks), as a stretch of
+    /// rough ground would.
     pub const CELL_M: f64 = 2.0;
 
-    /// A floor with `share` (0–1) of its cells rough, drawn from `rng`.
+    /// A floor of cells of the arena's [`Arena::floor_cell_m`] with `share` (0–1) of them
+    /// rough, drawn from `rng`.
     ///
     /// The cells are taken in the order of one random permutation, so for a given `rng` a larger
     /// share contains every patch of a smaller one: the levels of an experiment differ only by
     /// the patches added, and T_comp grows with the level within a trial.
     pub fn new(arena: &Arena, share: f64, rng: &mut ChaCha8Rng) -> Self {
-        let cols = (arena.width_m / Self::CELL_M).ceil().max(1.0) as usize;
-        let rows = (arena.depth_m / Self::CELL_M).ceil().max(1.0) as usize;
+        let cell_m = arena.floor_cell_m;
+        // Less a hair, so that a scaled arena (9.600000000000001 m of 0.8 m cells) does not get
+        // a column outside its walls.
+        let cols = (arena.width_m / cell_m - 1e-9).ceil().max(1.0) as usize;
+        let rows = (arena.depth_m / cell_m - 1e-9).ceil().max(1.0) as usize;
         let mut order: Vec<usize> = (0..cols * rows).collect();
         order.shuffle(rng);
         let count = (share.clamp(0.0, 1.0) * order.len() as f64).round() as usize;
@@ -162,7 +204,7 @@ impl Terrain {
         for &cell in order.iter().take(count) {
             rough[cell] = true;
         }
-        Self { cell_m: Self::CELL_M, cols, rows, rough }
+        Self { cell_m, cols, rows, rough }
     }
 
     /// Whether the floor at (`x_m`, `y_m`) is rough; outside the grid it is not.

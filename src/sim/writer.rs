@@ -8,9 +8,11 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::SimError;
+use super::platform::Topics;
 use crate::export::writer::McapWriter;
 
-/// A simulated topic: the husky profile's topics (`profiles/husky.yaml`).
+/// A simulated topic, by role; [`Topic::name`] is the husky profile's name for it
+/// (`profiles/husky.yaml`), [`Topic::name_in`] another robot's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
     /// `/move_base_simple/goal`, `geometry_msgs/msg/PoseStamped`.
@@ -29,14 +31,19 @@ impl Topic {
     /// Every topic, in the order the channels are written.
     pub const ALL: [Topic; 5] = [Self::Goal, Self::RawOdometry, Self::FusedOdometry, Self::Imu, Self::Scan];
 
-    /// The topic name.
+    /// The Husky's topic name.
     pub fn name(self) -> &'static str {
+        self.name_in(&super::platform::HUSKY.topics)
+    }
+
+    /// The topic name among a robot's `topics`.
+    pub fn name_in(self, topics: &Topics) -> &'static str {
         match self {
-            Self::Goal => "/move_base_simple/goal",
-            Self::RawOdometry => "/husky_velocity_controller/odom",
-            Self::FusedOdometry => "/odometry/filtered",
-            Self::Imu => "/imu/data",
-            Self::Scan => "/front/scan",
+            Self::Goal => topics.goal,
+            Self::RawOdometry => topics.raw_odometry,
+            Self::FusedOdometry => topics.fused_odometry,
+            Self::Imu => topics.imu,
+            Self::Scan => topics.scan,
         }
     }
 
@@ -62,13 +69,14 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Creates `path` and writes the header, schemas and channels.
-    pub fn create(path: &Path) -> Result<Self, SimError> {
+    /// Creates `path` and writes the header, schemas and channels, the topics named as in
+    /// `topics`.
+    pub fn create(path: &Path, topics: &Topics) -> Result<Self, SimError> {
         let library = concat!("robot-vitals ", env!("CARGO_PKG_VERSION"), " simulator");
         let mut writer = McapWriter::create(path, "ros2", library)?;
         let mut channels = [0u16; 5];
         for topic in Topic::ALL {
-            channels[topic.index()] = writer.add_ros2_channel(topic.name(), topic.type_name())?;
+            channels[topic.index()] = writer.add_ros2_channel(topic.name_in(topics), topic.type_name())?;
         }
         Ok(Self { writer, channels })
     }
@@ -90,19 +98,24 @@ mod tests {
     use super::*;
     use crate::inputs::Input;
     use crate::profile::Profile;
+    use crate::sim::platform::RobotModel;
 
     #[test]
-    fn topics_are_the_husky_profiles() {
-        let husky = Profile::built_in("husky").expect("built-in husky");
-        for (input, topic) in [
-            (Input::Goal, Topic::Goal),
-            (Input::RawOdometry, Topic::RawOdometry),
-            (Input::EkfOdometry, Topic::FusedOdometry),
-            (Input::Imu, Topic::Imu),
-            (Input::Scan, Topic::Scan),
-        ] {
-            // The goal is a list tried in order; the simulator writes RViz's topic, the second.
-            assert!(husky.topic_candidates(input).contains(&topic.name()), "{input:?}");
+    fn topics_are_each_robots_profiles() {
+        for model in [RobotModel::Husky, RobotModel::TurtleBot] {
+            let profile = Profile::built_in(model.name()).expect("built-in profile");
+            for (input, topic) in [
+                (Input::Goal, Topic::Goal),
+                (Input::RawOdometry, Topic::RawOdometry),
+                (Input::EkfOdometry, Topic::FusedOdometry),
+                (Input::Imu, Topic::Imu),
+                (Input::Scan, Topic::Scan),
+            ] {
+                // The husky's goal is a list tried in order; the simulator writes RViz's topic.
+                let name = topic.name_in(&model.platform().topics);
+                assert!(profile.topic_candidates(input).contains(&name), "{model:?} {input:?}");
+            }
         }
+        assert_eq!(Topic::Scan.name(), "/front/scan");
     }
 }
