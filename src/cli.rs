@@ -586,6 +586,7 @@ fn analyze(
     let (info, analysis) = analyse_file(&recording, &profile, &mut fraction_on(&bar))?;
     bar.finish_and_clear();
     print!("{}", report::summary_text(&analysis, &info, &source));
+    print!("{}", crate::ceiling::text(&crate::ceiling::for_analysis(&analysis)));
     if let Some(out) = out {
         let wrote = report::write_out(&analysis, &info, &out, with_input)
             .with_context(|| format!("writing {}", out.display()))?;
@@ -628,10 +629,14 @@ fn inspect(
         return Err(WriteUsage(out.clone()).into());
     }
     let (profile, source) = load_profile(&spec, topics, std::slice::from_ref(&path))?;
-    let recording = recording::open(&path)?;
+    let mut recording = recording::open(&path)?;
+    // A scan topic that cannot be read only leaves the laser's ceiling unchecked: inspect says
+    // what it can.
+    let sensors = crate::ceiling::Sensors::of_recording(recording.as_mut(), &profile).unwrap_or_default();
     let info = recording.info();
     let choices = crate::mapping::suggest(info, &profile, &mut crate::mapping::pose_variance_of(&path));
     print!("{}", crate::inspect::report(info, &profile, &source, &choices));
+    print!("{}", crate::ceiling::text(&crate::ceiling::warnings(&profile, &sensors)));
     let Some(out) = write_profile else { return Ok(()) };
     let mut derived = profile.clone();
     crate::mapping::apply(&mut derived, &choices);

@@ -33,7 +33,9 @@
 //! - [`report`] prints the summary and writes the per-tick CSV and JSON; [`export`] writes the
 //!   analysis as ROS messages (a tick as a `DiagnosticArray`, each series as `Float64`) into an
 //!   MCAP file, on the MCAP writer the simulator uses too; [`inspect`] lists a recording's topics
-//!   and what a profile can compute from them.
+//!   and what a profile can compute from them; [`ceiling`] says which vitals' P cannot reach
+//!   the alarm with the recording's sensors under the profile's constants (a 360-beam laser
+//!   under the Husky's laser constants), for `inspect`, `analyze` and the tuning panel.
 //! - [`batch`] scores a whole experiment (one row per recording, Spearman's ρ of health and
 //!   T_comp, a plot), or one shard of it as Parquet for a cluster engine (`batch::shard`,
 //!   `batch::parquet`) and the shards reduced back to the same figures (`batch::reduce`);
@@ -66,6 +68,7 @@ pub mod analysis;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod batch;
+pub mod ceiling;
 pub mod cli;
 pub mod evaluate;
 pub mod experiment;
