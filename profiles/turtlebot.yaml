@@ -1,56 +1,93 @@
-# ROBOTIS TurtleBot3 Burger on ROS 2 nav2, with robot_localization fusing wheel odometry and IMU.
-# The vital constants start from the paper's Husky values except where the robot differs; those
-# are marked. Fit them to your own runs with `robot-vitals fit`.
+# ROBOTIS TurtleBot3 Burger on ROS 2 nav2 (robot_localization fusing wheel odometry and IMU),
+# fitted to the simulated Burger (`robot-vitals simulate --robot turtlebot`) by
+# scripts/fit_turtlebot.sh, which reruns every step, as §III-F of the paper moves the framework
+# to another robot: the event thresholds first, then the P(suffering) constants:
+#   robot-vitals fit fit/patrol <level-0 dirs> --degraded <the other levels' dirs>
+#     --base scripts/fit_turtlebot.base.yaml --name "TurtleBot3 Burger"
+#   Fitted on seeds 1000–1319 (four experiments: laser noise, uneven terrain, high friction,
+#   stuck; four levels × 5 trials, the first level nominal) and 3 nominal patrols of 600 s (seeds
+#   1501–1503); held out: the same on seeds 2000–2319 and 2501–2503, and a mixed experiment (laser
+#   noise on 0–45 % rough floor, seeds 2400–2419).
+# Held-out figures under this profile (docs/vitals.md, "TurtleBot3 Burger", has them beside
+# the base profile's):
+#   health detects 43/84 fault windows; ρ(average health, T_comp) -0.84 (p 2e-22);
+#   laser noise: health 0/15, laser_noise 15/15, ρ -0.91 (p 3e-08);
+#   uneven terrain: health 18/39, jerk 39/39, ρ -0.91 (p 2e-08);
+#   high friction: health 15/15, localisation 15/15, ρ -0.22 (p 0.4);
+#   stuck: health 10/15, velocity 15/15, ρ -0.99 (p 7e-16);
+#   laser_noise per noise level (σ = scale·r): 0.075: 5/5, 0.150: 5/5, 0.225: 5/5;
+#   false alarms per hour on 0.71 h of nominal runs: health 0.0;
+#     P > 0.5 of goal_progress 36.4, jerk 0.0, localisation 0.0, velocity 0.0, laser_noise 0.0.
+#
+# Fitted by robot-vitals 0.1.0 `fit` at 2026-12-19T19:33:13Z from scripts/fit_turtlebot.base.yaml.
+# Nominal runs (23): fit/patrol/patrol_1.mcap, fit/patrol/patrol_2.mcap, fit/patrol/patrol_3.mcap, fit/noise/noise_0.000/trial_1.mcap, fit/noise/noise_0.000/trial_2.mcap, fit/noise/noise_0.000/trial_3.mcap, fit/noise/noise_0.000/trial_4.mcap, fit/noise/noise_0.000/trial_5.mcap, … and 15 more
+# Degraded runs (60, 60 with fault windows): fit/noise/noise_0.075/trial_1.mcap, fit/noise/noise_0.075/trial_2.mcap, fit/noise/noise_0.075/trial_3.mcap, fit/noise/noise_0.075/trial_4.mcap, fit/noise/noise_0.075/trial_5.mcap, fit/noise/noise_0.150/trial_1.mcap, fit/noise/noise_0.150/trial_2.mcap, fit/noise/noise_0.150/trial_3.mcap, … and 52 more
+# Thresholds first, each from its vital's nominal signal: factor × a quantile of its distribution.
+# Rule: P ≤ 0.05 at the 95th percentile of each vital's nominal events (larger = worse), P = 0.5 at the 99th percentile x_h + max(0.5 × (x_h − median), min gap); moved where that separates degraded ticks better (balanced accuracy).
+# Thresholds moved (old -> new):
+#   robot.nominal_speed: 0.22 -> 0.2036  (goal_progress: 1 × the 50th percentile of 2387 nominal approach speed values, 0.2036)
+#   vitals.localisation.drift_rate_threshold_m_per_s: 0.005 -> 0.005557  (localisation: 1.5 × the 99th percentile of 2565 nominal |drift rate| values, 0.0037)
+#   robot.max_speed: 0.3 -> 0.2602  (velocity: 1.25 × the 99th percentile of 2565 nominal speed values, 0.2082)
+#   vitals.velocity.stall_speed_m_per_s: 0.005 -> 0.02029  (velocity: 0.1 × the 50th percentile of 2565 nominal moving speed values, 0.2029)
+# Moved (old -> new):
+#   vitals.goal_progress.a: -6 -> -87.19  (separation)
+#   vitals.goal_progress.b: -0.15 -> 0.9156  (separation)
+#   vitals.jerk.sigma1: 0.4 -> 0.329  (nominal rule)
+#   vitals.jerk.sigma2: -0.6 -> -0.7798  (nominal rule)
+#   vitals.laser_noise.a: 5 -> 73.59  (separation)
+#   vitals.laser_noise.b: 1 -> 0.7093  (separation)
+# Adverse events on the nominal runs: 0 (0 s) with the base, 0 (0 s) fitted.
+# Degraded runs with an adverse event during or just after their fault: 25 of 60 with the base, 50 fitted.
 robot:
   name: "TurtleBot3 Burger"
-  nominal_speed: 0.22  # m/s: the Burger's top speed and nav2's max_vel_x for it (ROBOTIS e-Manual)
-  max_speed: 0.3       # m/s: above the 0.22 m/s the motors can give, so only a runaway reaches it
+  nominal_speed: 0.2036  # m/s; speed of an unhindered approach: the goal progress vital's ideal
+  max_speed: 0.2602  # m/s; never reached on its own: faster is a runaway (the velocity vital)
 topics:
-  ekf_odometry: /odometry/filtered  # robot_localization (ekf_node) output
-  raw_odometry: /odom               # turtlebot3_node's wheel odometry
-  imu: /imu                         # the OpenCR board's IMU
-  scan: /scan                       # LDS-01/02: 360 beams, 0.12–3.5 m, 5 Hz
-  goal: /goal_pose                  # nav2's goal topic (RViz "Nav2 Goal")
+  ekf_odometry: "/odometry/filtered"
+  raw_odometry: "/odom"
+  imu: "/imu"
+  scan: "/scan"
+  goal: "/goal_pose"
 goal: null
 sampling:
-  rate_hz: 1.0         # paper's rate (§III); the LDS scans at 5 Hz, so every tick has a fresh scan
+  rate_hz: 1  # Hz; paper: 1; ticks per second; the vitals are defined on a slow grid (§III)
 task:
-  goal_tolerance: 0.25 # m: nav2's default xy_goal_tolerance for the TurtleBot3
+  goal_tolerance: 0.25  # m; planar distance to the last goal at which the task counts as done (T_comp)
 vitals:
-  goal_progress:       # ḋ_g (§III-A)
+  goal_progress:  # goal progress ḋ_g
     enabled: true
-    weight: 1.0
-    lag_ticks: 3       # paper (§III-A)
-    normalise: true    # the event is relative to nominal_speed, so the paper's a, b carry over
-    a: -6.0            # paper (§III-A)
-    b: -0.15           # paper (§III-A)
-  jerk:                # ȧ_z (§III-B)
+    weight: 1
+    lag_ticks: 3  # ticks; paper: 3; L: the signal is (d(k) − d(k−L)) / (L·Δ) (§III-A)
+    normalise: true  # paper: true; divide the filter response by that of an ideal approach at robot.nominal_speed and clamp to [−1, 1]
+    a: -87.19  # paper: -6; sigmoid steepness (§III-A); negative: good progress means low P
+    b: 0.9156  # paper: -0.15; event at which P = 0.5 (§III-A)
+  jerk:  # jerk ȧ_z
     enabled: true
-    weight: 1.0
-    imu_window_s: 1.0  # paper (§III-B)
-    sigma1: 0.4        # paper (§III-B)
-    sigma2: -0.6       # narrower than the Husky's −0.9: 1 kg and a tall, narrow base topple sooner
-  localisation:        # δ̇_loc (§III-C)
+    weight: 1
+    imu_window_s: 1  # s; paper: 1; ā(k) is the mean of linear_acceleration.z over (t_k − window, t_k] (§III-B: one sample per second)
+    sigma1: 0.329  # paper: 0.4; σ₁: P = 1 − exp(−e²/(2σ₂²)) / (√(2π)·σ₁), clamped to [0, 1] (§III-B)
+    sigma2: -0.7798  # m/s³; paper: -0.9; σ₂: the width of the Gaussian (only σ₂² matters) (§III-B)
+  localisation:  # localisation δ̇_loc
     enabled: true
-    weight: 1.0
-    drift_rate_threshold_m_per_s: 0.005  # half the Husky's 0.01: drift at half the speed scale
-    gain_per_s: 0.2                      # paper (§III-C)
-  velocity:            # ẋ (§III-D)
+    weight: 1
+    drift_rate_threshold_m_per_s: 0.005557  # m/s; paper: 0.01; the event counts the seconds |signal| stays above this (§III-C)
+    gain_per_s: 0.2  # 1/s; paper: 0.2; P = min(gain · e, 1): five seconds of drift is certain suffering (§III-C)
+  velocity:  # velocity ẋ
     enabled: true
-    weight: 1.0
-    stall_speed_m_per_s: 0.005  # half the Husky's 0.01, in proportion to its speed
-    a: 1.5             # paper (§III-D)
-    b: 2.5             # paper (§III-D)
-  laser_noise:         # σ_noise (§III-E)
+    weight: 1
+    stall_speed_m_per_s: 0.02029  # m/s; paper: 0.01; the event counts the seconds the speed stays at or below this, or at or above robot.max_speed (§III-D)
+    a: 1.5  # 1/s; paper: 1.5; sigmoid steepness (§III-D)
+    b: 2.5  # s; paper: 2.5; seconds stalled at which P = 0.5 (§III-D)
+  laser_noise:  # laser noise σ_noise
     enabled: true
-    weight: 1.0
-    image_size_px: 600 # paper (§III-E)
-    px_per_m: 80.0     # the LDS reaches 3.5 m: 80 px/m fills the 600 px image as 40 px/m does for 7.5 m
-    a: 5.0             # paper (§III-E)
-    b: 1.0             # paper (§III-E)
+    weight: 1
+    image_size_px: 600  # px; paper: 600; the scan is drawn into a square image of this side, the robot at its centre (§III-E)
+    px_per_m: 80  # px/m; paper: 40; image scale (§III-E); returns beyond the image edge are not drawn
+    a: 73.59  # paper: 5; sigmoid steepness (§III-E)
+    b: 0.7093  # paper: 1; σ at which P = 0.5 (§III-E)
 health:
-  combine: mean        # §IV
-  window: 10           # §IV
-  log_base: 10.0       # §IV
-  alarm_below: -1.4    # §VI
-  alarm_p_above: 0.5   # also an alarm where a window's mean P(suffering) is above this (null: off)
+  combine: mean  # mean (paper), max, noisy_or
+  window: 10  # ticks; paper: 10; W, ticks in the entropy window (§IV; 10 in the authors' notebooks)
+  log_base: 10  # paper: 10; base of the entropy's logarithm (10 in the authors' notebooks); not 1
+  alarm_below: -1.4  # paper: -1.4; an adverse event is a run of ticks with health below this (§VI: −1.4)
+  alarm_p_above: 0.5  # also an adverse event where a window's mean P(suffering) is above this (null: off)

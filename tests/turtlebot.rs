@@ -1,12 +1,14 @@
 //! The simulated TurtleBot3 Burger (`simulate --robot turtlebot`): its LDS-01 scans, its speeds,
 //! the turtlebot profile's topics, the scenarios' fault windows and what laser noise does to its
-//! navigation, read back from the files' own bytes; and the Husky's recordings unchanged by the
-//! second robot.
+//! navigation, read back from the files' own bytes; the laser vital's ceiling warning on its
+//! recordings; and the Husky's recordings unchanged by the second robot.
 
 use std::collections::BTreeSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::ceiling::{self, Reach};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::messages::{Header2, Imu, LaserScan, Odometry};
 use robot_vitals::sim::{self, RobotModel, SimConfig, SimReport};
@@ -258,6 +260,63 @@ fn laser_noise_slows_the_turtlebot_in_its_hall_as_it_slows_the_husky_in_its_own(
     for level in 1..4 {
         let (h, t) = (husky[level].1 / husky[0].1, turtlebot[level].1 / turtlebot[0].1);
         assert!((h - t).abs() < 0.2, "level {level}: husky {h:.2}, turtlebot {t:.2}");
+    }
+}
+
+fn cli() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_robot-vitals"))
+}
+
+/// The turtlebot profile as it shipped before it was fitted: the Husky's laser constants
+/// (a = 5, b = 1, §III-E) on the 360-beam LDS.
+fn unfitted_turtlebot(dir: &Path) -> (Profile, PathBuf) {
+    let mut p = turtlebot_profile();
+    let laser = vitals::by_id("laser_noise").expect("laser_noise");
+    p.set_param(laser, "a", 5.0);
+    p.set_param(laser, "b", 1.0);
+    let path = dir.join("unfitted.yaml");
+    p.save(&path, &["the turtlebot profile with the paper's laser constants".to_owned()]).expect("save");
+    (p, path)
+}
+
+#[test]
+fn the_laser_ceiling_warns_under_the_husky_constants_on_a_turtlebot_and_not_under_the_fitted_profile() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let r = simulate(&turtle("laser-noise", 8), dir.path(), "noise.mcap");
+    let (unfitted, unfitted_path) = unfitted_turtlebot(dir.path());
+
+    let w = ceiling::for_analysis(&analyse(&r.path, &unfitted));
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(
+        (w[0].vital, w[0].reach, w[0].key.as_str()),
+        ("laser_noise", Reach::NeverAlarms, "vitals.laser_noise.b")
+    );
+    // 360 beams × one isolated pixel's σ on the 600 px image: √(π/2)/(6·598²)·16·255 each.
+    let ceiling = 360.0 * (std::f64::consts::PI / 2.0).sqrt() / (6.0 * 598.0 * 598.0) * 16.0 * 255.0;
+    assert!((w[0].limit.expect("a limit") - ceiling).abs() < 1e-12);
+    assert!(w[0].p_bound < 0.5);
+    // No tick of the run, noise or not, got above the ceiling or to P = 0.5.
+    let a = analyse(&r.path, &unfitted);
+    let laser = vitals::REGISTRY.iter().position(|v| v.id() == "laser_noise").expect("laser");
+    assert!(a.vital(laser).signal.iter().flatten().all(|s| *s <= ceiling));
+    assert!(a.vital(laser).p.iter().flatten().all(|p| *p < 0.5));
+
+    // The fitted profile puts P = 0.5 within the LDS's reach.
+    assert!(ceiling::for_analysis(&analyse(&r.path, &turtlebot_profile())).is_empty());
+
+    // analyze and inspect print it, naming the constant and the value that would do.
+    for command in ["analyze", "inspect"] {
+        let out = cli().arg(command).arg(&r.path).arg("--profile").arg(&unfitted_path).output().expect("run");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("laser_noise cannot alarm")
+                && text.contains("vitals.laser_noise.b (now 1) ≤ 0.858"),
+            "{command}: {text}"
+        );
+        let out = cli().arg(command).arg(&r.path).args(["--profile", "turtlebot"]).output().expect("run");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success() && !text.contains("warnings"), "{command}: {text}");
     }
 }
 
