@@ -57,3 +57,22 @@ health:
   log_base: 10.0       # authors' code (log10); the paper gives no base
   alarm_below: -1.4    # paper §VI: the level seen during failures in Exp II
   alarm_p_above: 0.5   # this tool: also an alarm where a window's mean P(suffering) is above this (null: off)
+  alarm:               # the alarm a robot acts on and monitor publishes (docs/vitals.md, "The alarm")
+    # Chosen by `fit --alarm-only` (scripts/alarm_table.sh: six scenarios × 4 levels × 5 trials,
+    # seeds 1000–1519), 72 candidates, cross-validated over 5 folds: 130/132 fault windows held
+    # out, 0 false alarms an hour, delay median 2 s; per scenario on other seeds (5000–5519):
+    # benches/README.md, "The alarm on ground truth".
+    rule: persistence  # this tool, after NEWS2: one vital's P above p_on for `ticks` ticks
+    p_on: 0.5          # the vitals' own alarm level (their P = 0.5 points)
+    ticks: 1
+    p_off: 0.3         # clears once every vital's P is at or below this (hysteresis)
+    cusum_slack: 0.2   # cusum, if chosen: κ
+    cusum_threshold: 0.25  # cusum: h
+    reference:         # cusum: each vital's mean P on the nominal ticks of the fit's runs
+      goal_progress: 0.0078
+      jerk: 0.0027
+      localisation: 0
+      velocity: 0.023
+      laser_noise: 0.1668
+    clear_ticks: 1     # latch: clear ticks in a row before it clears
+    min_duration_s: 0  # latch: once raised, held at least this long

@@ -4,8 +4,8 @@
 # one set of seeds to fit the alarm on (`fit --alarm`), another to score it on (`evaluate`),
 # so every figure in the table is held out. Usage:
 #   scripts/alarm_table.sh [ROBOT-VITALS-BINARY] [WORKDIR] [ROBOT]
-# ROBOT is husky (default) or turtlebot (when `simulate --robot` knows it). Prints one
-# evaluate report per scenario and writes WORKDIR/fitted_<robot>.yaml.
+# ROBOT is husky (default) or turtlebot. Prints one evaluate report per scenario, scored with
+# the alarm chosen on the fit seeds, and writes that profile to WORKDIR/fitted_<robot>.yaml.
 set -euo pipefail
 BIN="${1:-target/release/robot-vitals}"
 WORK="${2:-alarm_work}"
@@ -28,11 +28,9 @@ done
 # level); degraded: every other run, with its fault windows.
 mapfile -t NOMINAL < <(find "$WORK/$ROBOT/fit" -path '*_0.00/*' -o -path '*_0s/*' -o -path '*noise_0.000/*' | grep -v '+' | grep '\.mcap$' | sort)
 mapfile -t DEGRADED < <(find "$WORK/$ROBOT/fit" -name '*.mcap' | sort | grep -v -F -x -f <(printf '%s\n' "${NOMINAL[@]}"))
-# The Husky keeps the paper's constants and gets its alarm chosen alone; another robot is
-# fitted whole (thresholds, curves, then the alarm).
-ONLY=()
-if [ "$ROBOT" = husky ]; then ONLY=(--alarm-only); fi
-"$BIN" fit "${NOMINAL[@]}" --degraded "${DEGRADED[@]}" --base "$ROBOT" --alarm "${ONLY[@]}" --out "$WORK/fitted_$ROBOT.yaml"
+# The robot's vital constants stay as its shipped profile has them (the Husky's are the paper's,
+# the TurtleBot's are fitted by scripts/fit_turtlebot.sh); only the alarm is chosen here.
+"$BIN" fit "${NOMINAL[@]}" --degraded "${DEGRADED[@]}" --base "$ROBOT" --alarm --alarm-only --out "$WORK/fitted_$ROBOT.yaml"
 for s in "${SCENARIOS[@]}"; do
   name="${s//,/+}"
   echo "== $ROBOT, $name (held out: the test seeds)"

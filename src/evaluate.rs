@@ -320,6 +320,9 @@ pub fn evaluate(
             let mut p = profile.clone();
             p.health.combine = combine;
             p.health.alarm_p_above = alarm_p_above;
+            // This table is of the health's own rules under each combination; the alarm rules
+            // of `health.alarm` have theirs.
+            p.health.alarm.rule = AlarmKind::Suffering;
             let rule = if alarm_p_above.is_some() { "health+suffering" } else { "health" }.to_owned();
             ModeFigures { combine, rule, alarm_p_above, figures: variant(&mut runs, &p, grace_s) }
         })
@@ -484,7 +487,10 @@ pub fn report_text(r: &Report) -> String {
     for v in &r.vitals {
         let _ = writeln!(out, "  {:<26}{}", format!("without {}", v.vital), rho(&v.spearman_without));
     }
-    let _ = writeln!(out, "\ncombine × alarm rule:");
+    let _ = writeln!(
+        out,
+        "\ncombine × the health's rules (the paper's H < alarm_below, or with the suffering rule):"
+    );
     let _ = writeln!(out, "{:<30}  {:<34}  {DETECTION_HEAD}", "mode, rule", "ρ(health, T_comp)");
     for m in &r.modes {
         let name = match m.alarm_p_above {

@@ -287,10 +287,7 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         let _ = writeln!(out, "aborted     at {a:.1} s: stuck for task.abort_after_s (§V)");
     }
     let h = &analysis.profile().health;
-    let rules = match h.alarm_p_above {
-        Some(p) => format!("health < {}, or window mean P(suffering) > {p}", h.alarm_below),
-        None => format!("health < {}", h.alarm_below),
-    };
+    let rules = alarm_rule_text(h);
     if s.adverse_events.is_empty() {
         let _ = writeln!(out, "adverse events: none ({rules})");
     } else {
@@ -311,4 +308,32 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         let _ = writeln!(out, "warning: {w}");
     }
     out
+}
+
+/// The alarm rule and its latch in one phrase, as the summary names what raised the adverse
+/// events.
+pub fn alarm_rule_text(h: &crate::settings::HealthSettings) -> String {
+    use crate::settings::AlarmKind;
+    let a = &h.alarm;
+    let rule = match (a.rule, h.alarm_p_above) {
+        (AlarmKind::Paper, _) | (AlarmKind::Suffering, None) => format!("health < {}", h.alarm_below),
+        (AlarmKind::Suffering, Some(p)) => {
+            format!("health < {}, or window mean P(suffering) > {p}", h.alarm_below)
+        }
+        (AlarmKind::Persistence, _) => {
+            let ticks = if a.ticks == 1 { "a tick".to_owned() } else { format!("{} ticks", a.ticks) };
+            format!("persistence: a vital's P > {} for {ticks}, clear at ≤ {}", a.p_on, a.p_off)
+        }
+        (AlarmKind::Cusum, _) => {
+            format!("cusum: a vital's sum over its nominal P > {} (κ {})", a.cusum_threshold, a.cusum_slack)
+        }
+    };
+    let mut latch = Vec::new();
+    if a.clear_ticks > 1 {
+        latch.push(format!("{} clear ticks", a.clear_ticks));
+    }
+    if a.min_duration_s > 0.0 {
+        latch.push(format!("held ≥ {} s", a.min_duration_s));
+    }
+    if latch.is_empty() { rule } else { format!("{rule}; {}", latch.join(", ")) }
 }

@@ -445,6 +445,11 @@ fn vital_section(
         if let Observability::Unobserved(why) = tuner.analysis().observability(i) {
             ui.label(why.clone());
         }
+        // The constants the sensors put out of the alarm's reach (src/ceiling.rs), as
+        // `inspect` and `analyze` warn of them.
+        for w in crate::ceiling::for_analysis(tuner.analysis()).iter().filter(|w| w.vital == id) {
+            ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("⚠ {w}"));
+        }
         let settings = tuner.profile.vitals.entry(id.to_owned()).or_default();
         let before = settings.clone();
         ui.horizontal(|ui| {
