@@ -14,10 +14,15 @@
 //! bounded reads they share in `bounded`), and `rosbag2` reads a rosbag2 directory's
 //! `metadata.yaml` and hands the directory to the reader of its storage; each delivers
 //! [`RawMessage`]s, which [`messages`] decodes into [`Decoded`] values for the sampler.
+//! [`budget`] states every bound the readers keep against a hostile file (memory, chunks,
+//! topics, temporary disk), and [`files`] which files they open: regular files only, a
+//! rosbag2 directory's files only from inside it, and walks that follow no symbolic link.
 
 pub mod bag;
 mod bounded;
+pub mod budget;
 pub mod db3;
+pub mod files;
 pub mod mcap;
 pub mod messages;
 mod rosbag2;
@@ -27,9 +32,7 @@ use std::path::{Path, PathBuf};
 
 pub use messages::{Decoded, Encoding, Pose2, RosType, Scan};
 
-/// Largest record (or decompressed chunk) a reader accepts, bytes. ROS recorders write chunks
-/// of a few MiB; anything near this is a corrupt length, and refusing it bounds allocation.
-pub const MAX_RECORD_BYTES: usize = 256 * 1024 * 1024;
+pub use budget::MAX_RECORD_BYTES;
 
 /// One topic of a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -261,7 +264,7 @@ pub fn open(path: &Path) -> Result<Box<dyn Recording>, RecordingError> {
     let mut magic = [0u8; 16];
     let n = {
         use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(|e| RecordingError::io(path, e))?;
+        let mut f = files::open_regular(path)?;
         let mut n = 0;
         while n < magic.len() {
             match f.read(&mut magic[n..]) {
@@ -293,17 +296,16 @@ pub fn open(path: &Path) -> Result<Box<dyn Recording>, RecordingError> {
 }
 
 /// Recordings found under `path`: the path itself when it is one, or every rosbag2 directory
-/// (of either storage), `.mcap`, `.db3` and `.bag` file below it, sorted.
+/// (of either storage), `.mcap`, `.db3` and `.bag` file below it, sorted. The walk follows no
+/// symbolic link and takes only regular files ([`files`]), so a link to `.` cannot loop it and
+/// a FIFO named `x.mcap` is not listed.
 pub fn find_recordings(path: &Path) -> Vec<PathBuf> {
     fn is_rosbag2(dir: &Path) -> bool {
         dir.join("metadata.yaml").is_file()
     }
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else { return };
-        let mut entries: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
-        entries.sort();
-        for p in entries {
-            if p.is_dir() {
+        for (p, is_dir) in files::walk_entries(dir) {
+            if is_dir {
                 if is_rosbag2(&p) {
                     out.push(p);
                 } else {

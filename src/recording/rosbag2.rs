@@ -10,9 +10,18 @@
 //!
 //! A directory without `metadata.yaml` is taken as the storage files it holds, sorted: its
 //! `.mcap` files, or else its `.db3` files.
+//!
+//! The files listed must lie inside the directory, and each is read once however often it is
+//! listed ([`super::files`]); `metadata.yaml` itself is read no further than
+//! [`MAX_METADATA_BYTES`].
 
+use std::collections::HashSet;
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
+use super::budget::MAX_METADATA_BYTES;
+pub(crate) use super::files::files_with_extension;
+use super::files::{FileId, inside, open_regular};
 use super::{Recording, RecordingError, db3, mcap};
 
 /// What a rosbag2 directory's `metadata.yaml` says about its storage.
@@ -20,30 +29,58 @@ use super::{Recording, RecordingError, db3, mcap};
 pub(crate) struct Metadata {
     /// `storage_identifier`, when given (`mcap`, `sqlite3`).
     pub storage: Option<String>,
-    /// `relative_file_paths`, joined to the directory, in the order listed.
-    pub files: Vec<PathBuf>,
+    /// `relative_file_paths`, as listed (see [`Metadata::files`]).
+    pub listed: Vec<String>,
     /// `compression_mode` (`FILE`, `MESSAGE`), when given and not empty.
     pub compression_mode: Option<String>,
     /// `compression_format` (`zstd`), when given and not empty.
     pub compression_format: Option<String>,
 }
 
+impl Metadata {
+    /// The files listed, each inside `dir` ([`inside`]: a name out of it is refused), in the
+    /// order listed, each once: a second listing of a file (under any spelling) is dropped, so
+    /// that its messages are not read twice nor its copy made twice.
+    pub(crate) fn files(&self, dir: &Path) -> Result<Vec<PathBuf>, RecordingError> {
+        let mut seen: HashSet<FileId> = HashSet::new();
+        let mut out = Vec::new();
+        for name in &self.listed {
+            let path = inside(dir, name)?;
+            // A file not there has no identity yet: it is kept, for the reader to report.
+            if FileId::of(&path).is_none_or(|id| seen.insert(id)) {
+                out.push(path);
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// Reads `dir/metadata.yaml`: `None` when there is none.
 pub(crate) fn read_metadata(dir: &Path) -> Result<Option<Metadata>, RecordingError> {
     let path = dir.join("metadata.yaml");
-    if !path.is_file() {
+    if !path.exists() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| RecordingError::io(&path, e))?;
+    let file = open_regular(&path)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_METADATA_BYTES + 1).read_to_end(&mut bytes).map_err(|e| RecordingError::io(&path, e))?;
+    if bytes.len() as u64 > MAX_METADATA_BYTES {
+        return Err(RecordingError::Corrupt {
+            path,
+            reason: format!("longer than {} MiB, which no rosbag2 writes", MAX_METADATA_BYTES >> 20),
+        });
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|e| RecordingError::Corrupt { path: path.clone(), reason: format!("not UTF-8: {e}") })?;
     let yaml: serde_yaml::Value = serde_yaml::from_str(&text)
         .map_err(|e| RecordingError::Corrupt { path: path.clone(), reason: e.to_string() })?;
-    Ok(Some(parse(dir, &yaml)))
+    Ok(Some(parse(&yaml)))
 }
 
 /// The storage fields of a bag's metadata: `yaml` is the whole file (under
 /// `rosbag2_bagfile_information`) or, as the `metadata` table of an SQLite bag holds it, that
 /// key's value alone.
-pub(crate) fn parse(dir: &Path, yaml: &serde_yaml::Value) -> Metadata {
+pub(crate) fn parse(yaml: &serde_yaml::Value) -> Metadata {
     let info = match yaml.get("rosbag2_bagfile_information") {
         Some(info) => info,
         None => yaml,
@@ -51,24 +88,13 @@ pub(crate) fn parse(dir: &Path, yaml: &serde_yaml::Value) -> Metadata {
     let text = |key: &str| info[key].as_str().filter(|s| !s.is_empty()).map(str::to_owned);
     Metadata {
         storage: text("storage_identifier"),
-        files: info["relative_file_paths"]
+        listed: info["relative_file_paths"]
             .as_sequence()
-            .map(|list| list.iter().filter_map(|v| v.as_str()).map(|p| dir.join(p)).collect())
+            .map(|list| list.iter().filter_map(|v| v.as_str()).map(str::to_owned).collect())
             .unwrap_or_default(),
         compression_mode: text("compression_mode"),
         compression_format: text("compression_format"),
     }
-}
-
-/// The files of `dir` whose names end in `.ext`, sorted.
-pub(crate) fn files_with_extension(dir: &Path, ext: &str) -> Result<Vec<PathBuf>, RecordingError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| RecordingError::io(dir, e))?;
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == ext))
-        .collect();
-    files.sort();
-    Ok(files)
 }
 
 /// Opens a rosbag2 directory with the reader of its storage.
@@ -83,11 +109,11 @@ pub(crate) fn open_dir(dir: &Path) -> Result<Box<dyn Recording>, RecordingError>
         }),
         // No storage named: the files say which. MCAP first, as rosbag2 has written since Iron.
         None => {
-            let listed = metadata.as_ref().map(|m| m.files.as_slice()).unwrap_or_default();
+            let listed = metadata.as_ref().map(|m| m.listed.as_slice()).unwrap_or_default();
             let is_db3 = if listed.is_empty() {
                 files_with_extension(dir, "mcap")?.is_empty() && !files_with_extension(dir, "db3")?.is_empty()
             } else {
-                listed.iter().all(|p| db3::is_db3_name(p))
+                listed.iter().all(|p| db3::is_db3_name(Path::new(p)))
             };
             if is_db3 {
                 Ok(Box::new(db3::Db3Recording::open_rosbag2(dir)?))

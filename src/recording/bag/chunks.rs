@@ -4,6 +4,7 @@
 use super::records::{BagError, Connection, Header, Source, connection, next_record, op};
 use crate::recording::MAX_RECORD_BYTES;
 use crate::recording::bounded::{self, Codec};
+use crate::recording::budget::{HELD_CHUNK_BYTES, MAX_TOPICS};
 
 /// A chunk's records, decompressed as far as they could be.
 pub(super) struct LoadedChunk {
@@ -47,9 +48,11 @@ fn decompress(compression: &[u8], data: Vec<u8>, size: u64) -> (Vec<u8>, Option<
     (out, damage)
 }
 
-/// Reads the chunk record at `pos` and decompresses it. A chunk cut short by the end of the file
+/// Reads the chunk record at `pos` and decompresses it, unless its decompressed size does not fit
+/// beside the `held` bytes of the chunks already held ([`HELD_CHUNK_BYTES`]; a chunk alone always
+/// fits, [`MAX_RECORD_BYTES`] being the larger bound). A chunk cut short by the end of the file
 /// gives what it holds, with the damage said.
-pub(super) fn load_chunk(src: &Source<'_>, pos: u64) -> Result<LoadedChunk, BagError> {
+pub(super) fn load_chunk(src: &Source<'_>, pos: u64, held: u64) -> Result<LoadedChunk, BagError> {
     let record = src.record_at(pos)?;
     let header = Header::parse(&record.header)?;
     if header.op()? != op::CHUNK {
@@ -57,6 +60,9 @@ pub(super) fn load_chunk(src: &Source<'_>, pos: u64) -> Result<LoadedChunk, BagE
     }
     let compression = header.get("compression").ok_or(BagError::NoCompression)?;
     let size = u64::from(header.u32("size")?);
+    if held > 0 && held.saturating_add(size) > HELD_CHUNK_BYTES {
+        return Err(BagError::OverBudget { size, held });
+    }
     let there = src.size.saturating_sub(record.data_pos);
     let data = src.bytes_at(record.data_pos, record.data_len, true)?;
     let (data, mut damage) = decompress(compression, data, size);
@@ -98,6 +104,8 @@ pub(super) fn chunk_records(
                 }
                 Ok(())
             }
+            // A chunk of 256 MiB holds millions of connection records: they are not all kept.
+            op::CONNECTION if connections.len() >= MAX_TOPICS => Err(BagError::TooManyConnections),
             op::CONNECTION => {
                 connections.push(connection(&header, body)?);
                 Ok(())

@@ -1,9 +1,15 @@
 //! What a bag holds, learnt at open: from its index section when the bag was closed, or by a
 //! walk of its chunks when the index is missing (a recorder killed before it closed the bag) or
 //! damaged (a truncated file).
+//!
+//! Either way each chunk is listed once, at a position among the chunks, and no more than
+//! [`MAX_TOPICS`] connections are taken (see [`crate::recording::budget`]).
+
+use std::collections::{HashMap, HashSet};
 
 use super::chunks::{chunk_records, load_chunk};
 use super::records::{BagError, Connection, Header, Source, connection, op};
+use crate::recording::budget::MAX_TOPICS;
 
 /// Where a chunk is and what it holds.
 #[derive(Debug, Clone)]
@@ -24,8 +30,16 @@ pub(super) struct Contents {
     pub(super) chunks: Vec<ChunkEntry>,
 }
 
-/// Reads the index section: every connection and chunk info record from `index_pos` on.
-pub(super) fn read_index(src: &Source<'_>, index_pos: u64, chunk_count: u32) -> Result<Contents, BagError> {
+/// Reads the index section: every connection and chunk info record from `index_pos` on. The
+/// chunks start at `chunks_pos`, after the bag header; a chunk info must point between the two,
+/// and several infos for one chunk are one (the first): a chunk is read once, however often the
+/// index names it.
+pub(super) fn read_index(
+    src: &Source<'_>,
+    chunks_pos: u64,
+    index_pos: u64,
+    chunk_count: u32,
+) -> Result<Contents, BagError> {
     let mut contents = Contents { connections: Vec::new(), chunks: Vec::new() };
     let mut pos = index_pos;
     while pos < src.size {
@@ -33,6 +47,9 @@ pub(super) fn read_index(src: &Source<'_>, index_pos: u64, chunk_count: u32) -> 
         let header = Header::parse(&record.header)?;
         let data = src.bytes_at(record.data_pos, record.data_len, false)?;
         match header.op()? {
+            op::CONNECTION if contents.connections.len() >= MAX_TOPICS => {
+                return Err(BagError::TooManyConnections);
+            }
             op::CONNECTION => contents.connections.push(connection(&header, &data)?),
             op::CHUNK_INFO => {
                 let ver = header.u32("ver")?;
@@ -67,6 +84,11 @@ pub(super) fn read_index(src: &Source<'_>, index_pos: u64, chunk_count: u32) -> 
     if let Some(c) = contents.chunks.iter().find(|c| c.pos >= index_pos) {
         return Err(BagError::ChunkInfoPastChunks(c.pos));
     }
+    if let Some(c) = contents.chunks.iter().find(|c| c.pos < chunks_pos) {
+        return Err(BagError::ChunkInfoBeforeChunks(c.pos));
+    }
+    let mut seen = HashSet::new();
+    contents.chunks.retain(|c| seen.insert(c.pos));
     Ok(contents)
 }
 
@@ -74,7 +96,11 @@ pub(super) fn read_index(src: &Source<'_>, index_pos: u64, chunk_count: u32) -> 
 /// themselves. Stops at the first damage, which it returns with what it learnt before.
 pub(super) fn walk(src: &Source<'_>, mut pos: u64, end: u64) -> (Contents, Option<(u64, BagError)>) {
     let mut contents = Contents { connections: Vec::new(), chunks: Vec::new() };
+    let mut known: HashSet<u32> = HashSet::new();
     while pos < end {
+        if known.len() > MAX_TOPICS {
+            return (contents, Some((pos, BagError::TooManyConnections)));
+        }
         let record = match src.record_at(pos) {
             Ok(r) => r,
             Err(e) => return (contents, Some((pos, e))),
@@ -88,25 +114,29 @@ pub(super) fn walk(src: &Source<'_>, mut pos: u64, end: u64) -> (Contents, Optio
                 // The index data records after a chunk say what it holds: when they name only
                 // connections already known, the chunk need not be decompressed to be listed.
                 if let (Some(listed), after) = index_data_after(src, pos, record.end())
-                    && listed.counts.iter().all(|(c, _)| contents.connections.iter().any(|k| k.id == *c))
+                    && listed.counts.iter().all(|(c, _)| known.contains(c))
                 {
                     contents.chunks.push(listed);
                     pos = after;
                     continue;
                 }
-                let chunk = match load_chunk(src, pos) {
+                let chunk = match load_chunk(src, pos, 0) {
                     Ok(c) => c,
                     Err(e) => return (contents, Some((pos, e))),
                 };
                 let (connections, entries, inner) = chunk_records(&chunk.data, None);
-                contents.connections.extend(connections);
+                // The first record of each connection is the one kept (as `from_contents` does).
+                contents.connections.extend(connections.into_iter().filter(|c| known.insert(c.id)));
                 if !entries.is_empty() {
+                    // In order of each connection's first message, as the index data lists them.
                     let mut counts: Vec<(u32, u32)> = Vec::new();
+                    let mut slot: HashMap<u32, usize> = HashMap::new();
                     for e in &entries {
-                        match counts.iter_mut().find(|(c, _)| *c == e.conn) {
-                            Some((_, n)) => *n += 1,
-                            None => counts.push((e.conn, 1)),
-                        }
+                        let i = *slot.entry(e.conn).or_insert_with(|| {
+                            counts.push((e.conn, 0));
+                            counts.len() - 1
+                        });
+                        counts[i].1 += 1;
                     }
                     contents.chunks.push(ChunkEntry {
                         pos,
@@ -125,7 +155,11 @@ pub(super) fn walk(src: &Source<'_>, mut pos: u64, end: u64) -> (Contents, Optio
                     .bytes_at(record.data_pos, record.data_len, false)
                     .and_then(|data| connection(&Header::parse(&record.header)?, &data))
                 {
-                    Ok(c) => contents.connections.push(c),
+                    Ok(c) => {
+                        if known.insert(c.id) {
+                            contents.connections.push(c);
+                        }
+                    }
                     Err(e) => return (contents, Some((pos, e))),
                 }
                 pos = record.end();

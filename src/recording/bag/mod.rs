@@ -22,6 +22,12 @@
 //! The parts: `records` frames records and says what is wrong with one (`BagError`), `chunks`
 //! loads and walks a chunk, `index` learns what the bag holds at open, and this file is the
 //! reader that ties them together.
+//!
+//! What a read holds is bounded by [`super::budget::HELD_CHUNK_BYTES`] whatever the file says: a chunk is
+//! decompressed once however many chunk infos name it (`index`), the merge keeps of a chunk
+//! only its wanted messages when they are a small part of it, and a chunk that does not fit
+//! beside the chunks overlapping it in time is skipped with a warning (see
+//! [`super::budget`]).
 
 mod chunks;
 mod index;
@@ -32,7 +38,6 @@ pub(crate) use records::op;
 mod tests;
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use self::chunks::{Entry, chunk_records, load_chunk};
@@ -65,7 +70,7 @@ impl BagRecording {
     /// Opens a `.bag` file: reads its header and index, or walks its chunks when the index is
     /// missing or damaged.
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        let file = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+        let file = super::files::open_regular(path)?;
         let size = file.metadata().map_err(|e| RecordingError::io(path, e))?.len();
         let src = Source { file, size, path };
         let magic = src.bytes_at(0, MAGIC.len() as u64, true).map_err(|e| src.corrupt(e))?;
@@ -95,15 +100,17 @@ impl BagRecording {
         } else if index_pos < start || index_pos >= size {
             Err(BagError::IndexOutside { pos: index_pos, size })
         } else {
-            read_index(&src, index_pos, chunk_count)
+            read_index(&src, start, index_pos, chunk_count)
         };
         let contents = match index {
             Ok(contents) => contents,
+            // Not damage to walk around: a bag that lists that many is refused.
+            Err(BagError::TooManyConnections) => return Err(src.corrupt(BagError::TooManyConnections)),
             Err(why) => {
                 // To the end of the file: past the chunks, the index's own records are harmless.
                 let (contents, damage) = walk(&src, start, size);
                 if let Some((at, reason)) = damage {
-                    if contents.connections.is_empty() {
+                    if contents.connections.is_empty() || matches!(reason, BagError::TooManyConnections) {
                         return Err(src.corrupt(format!("{why}; no readable chunk: {reason} at byte {at}")));
                     }
                     warn(format!(
@@ -123,20 +130,23 @@ impl BagRecording {
         let mut topics: Vec<Topic> = Vec::new();
         let mut connections = HashMap::new();
         let mut schemas = HashMap::new();
+        // Topic name → index into `topics`: several connections may share a topic.
+        let mut by_name: HashMap<String, usize> = HashMap::new();
         for c in contents.connections {
             if connections.contains_key(&c.id) {
                 continue;
             }
             if !c.definition.is_empty() {
-                schemas.entry(c.topic.clone()).or_insert_with(|| TopicSchema {
+                schemas.entry(c.topic.trim_start_matches('/').to_owned()).or_insert_with(|| TopicSchema {
                     name: c.type_name.clone(),
                     encoding: "ros1msg".into(),
                     data: c.definition.into_bytes(),
                 });
             }
-            let index = match topics.iter().position(|t| t.name == c.topic) {
-                Some(i) => i,
+            let index = match by_name.get(&c.topic) {
+                Some(&i) => i,
                 None => {
+                    by_name.insert(c.topic.clone(), topics.len());
                     topics.push(Topic {
                         name: c.topic,
                         type_name: c.type_name,
@@ -190,13 +200,31 @@ impl Open {
     }
 }
 
+/// The chunk `data` cut down to the messages of `entries` (their ranges moved to match) when
+/// they are less than half of it: a chunk of camera images held for its odometry would hold the
+/// images too.
+fn compact(data: Vec<u8>, entries: &mut [Entry]) -> Vec<u8> {
+    let wanted: usize = entries.iter().map(|e| e.end - e.start).sum();
+    if wanted >= data.len() / 2 {
+        return data;
+    }
+    let mut out = Vec::with_capacity(wanted);
+    for e in entries.iter_mut() {
+        let start = out.len();
+        out.extend_from_slice(&data[e.start..e.end]);
+        (e.start, e.end) = (start, out.len());
+    }
+    out
+}
+
 impl Recording for BagRecording {
     fn info(&self) -> &RecordingInfo {
         &self.info
     }
 
     fn schema(&self, topic: &str) -> Option<&TopicSchema> {
-        self.schemas.iter().find(|(name, _)| same_topic(name, topic)).map(|(_, s)| s)
+        // Keyed without leading slashes, as `same_topic` compares.
+        self.schemas.get(topic.trim_start_matches('/'))
     }
 
     fn read(
@@ -214,7 +242,7 @@ impl Recording for BagRecording {
         if wanted.is_empty() {
             return Ok(outcome);
         }
-        let file = File::open(&self.path).map_err(|e| RecordingError::io(&self.path, e))?;
+        let file = super::files::open_regular(&self.path)?;
         let src = Source { file, size: self.size, path: &self.path };
         let mut todo: Vec<&ChunkEntry> = self
             .chunks
@@ -224,6 +252,8 @@ impl Recording for BagRecording {
         todo.sort_by_key(|c| (c.start_ns, c.pos));
         let is_wanted = |conn: u32| wanted.contains_key(&conn);
         let mut open: Vec<Open> = Vec::new();
+        // Bytes of the chunks in `open`: what the read holds (see the module doc).
+        let mut held = 0u64;
         let mut next = 0;
         loop {
             // Load every chunk that may hold a message earlier than the earliest one pending:
@@ -239,7 +269,7 @@ impl Recording for BagRecording {
                     time_s: Some(chunk.start_ns as f64 * 1e-9),
                     message,
                 };
-                match load_chunk(&src, chunk.pos) {
+                match load_chunk(&src, chunk.pos, held) {
                     Ok(loaded) => {
                         let (_, mut entries, inner) = chunk_records(&loaded.data, Some(&is_wanted));
                         // The index's range is the recorder's min and max of the record times
@@ -271,9 +301,14 @@ impl Recording for BagRecording {
                             )));
                         }
                         if !entries.is_empty() {
-                            open.push(Open { data: loaded.data, entries, next: 0 });
+                            let data = compact(loaded.data, &mut entries);
+                            held += data.len() as u64;
+                            open.push(Open { data, entries, next: 0 });
                         }
                     }
+                    Err(reason @ BagError::OverBudget { .. }) => outcome
+                        .warnings
+                        .push(warn(format!("skipped the chunk at byte {}: {reason}", chunk.pos))),
                     Err(reason) => outcome
                         .warnings
                         .push(warn(format!("skipped a damaged chunk at byte {}: {reason}", chunk.pos))),
@@ -295,7 +330,7 @@ impl Recording for BagRecording {
             }
             if chunk.peek().is_none() {
                 // `remove`, not `swap_remove`: equal times go in load order.
-                open.remove(i);
+                held -= open.remove(i).data.len() as u64;
             }
         }
         Ok(outcome)

@@ -206,6 +206,25 @@ pub(crate) enum BagError {
     /// A chunk info that points into the index.
     #[error("a chunk info points at byte {0}, past the chunks")]
     ChunkInfoPastChunks(u64),
+    /// A chunk info that points into the bag header.
+    #[error("a chunk info points at byte {0}, before the chunks")]
+    ChunkInfoBeforeChunks(u64),
+    /// More connections than [`crate::recording::budget::MAX_TOPICS`].
+    #[error("more than {} connections, beyond any real bag's", crate::recording::budget::MAX_TOPICS)]
+    TooManyConnections,
+    /// A chunk that does not fit in what the read may still hold
+    /// ([`crate::recording::budget::HELD_CHUNK_BYTES`]).
+    #[error(
+        "its {size} decompressed bytes do not fit beside the {held} bytes of the chunks overlapping it in \
+         time (the read holds at most {} MiB at once)",
+        crate::recording::budget::HELD_CHUNK_BYTES >> 20
+    )]
+    OverBudget {
+        /// The chunk's decompressed size.
+        size: u64,
+        /// Bytes already held.
+        held: u64,
+    },
     /// `index_pos` 0: the recorder did not close the bag.
     #[error("the bag was not closed (no index)")]
     NotClosed,

@@ -3,11 +3,10 @@
 //! frame), with `compression_format` `zstd`, the only format rosbag2 ships.
 //!
 //! A compressed file is decompressed once, at open, to a temporary file (SQLite reads pages at
-//! random, so it cannot read a stream), at most [`MAX_DECOMPRESSED_FILE_BYTES`]; the copy is
-//! removed when the recording is dropped. A compressed message is decompressed as it is
-//! delivered, at most [`MAX_RECORD_BYTES`].
+//! random, so it cannot read a stream), within the recording's share of `TMPDIR`
+//! ([`crate::recording::budget::MAX_TEMP_BYTES`]; the budget says when the copy goes). A
+//! compressed message is decompressed as it is delivered, at most [`MAX_RECORD_BYTES`].
 
-use std::fs::File;
 use std::io::{Read, Write};
 use std::path::Path;
 
@@ -15,10 +14,6 @@ use tempfile::TempPath;
 
 use crate::recording::bounded::{Codec, decompress};
 use crate::recording::{MAX_RECORD_BYTES, RecordingError};
-
-/// Largest decompressed `.db3` accepted from a `.db3.zstd`, bytes. Recorders split bags far
-/// below this; a file that decompresses past it is refused rather than left to fill the disk.
-pub const MAX_DECOMPRESSED_FILE_BYTES: u64 = 16 << 30;
 
 /// The first bytes of a zstd frame.
 pub(super) const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
@@ -59,7 +54,7 @@ pub(super) fn mode(path: &Path, mode: Option<&str>, format: Option<&str>) -> Res
 /// Whether the file at `path` starts with a zstd frame (a `.db3.zstd`).
 pub(super) fn is_zstd(path: &Path) -> Result<bool, RecordingError> {
     let mut magic = [0u8; 4];
-    let mut file = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+    let mut file = crate::recording::files::open_regular(path)?;
     let mut n = 0;
     while n < magic.len() {
         match file.read(&mut magic[n..]) {
@@ -71,11 +66,11 @@ pub(super) fn is_zstd(path: &Path) -> Result<bool, RecordingError> {
     Ok(n == magic.len() && magic == ZSTD_MAGIC)
 }
 
-/// Decompresses the zstd file at `path` to a temporary file, at most `limit` bytes: the copy,
-/// removed when dropped.
-pub(super) fn decompress_file(path: &Path, limit: u64) -> Result<TempPath, RecordingError> {
+/// Decompresses the zstd file at `path` to a temporary file, at most `limit` bytes: the copy
+/// (removed when dropped) and its size in bytes.
+pub(super) fn decompress_file(path: &Path, limit: u64) -> Result<(TempPath, u64), RecordingError> {
     let corrupt = |reason: String| RecordingError::Corrupt { path: path.to_owned(), reason };
-    let input = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+    let input = crate::recording::files::open_regular(path)?;
     let mut decoder = zstd::stream::read::Decoder::new(input).map_err(|e| RecordingError::io(path, e))?;
     let (mut out, temp) = tempfile::Builder::new()
         .prefix("robot-vitals-")
@@ -94,12 +89,17 @@ pub(super) fn decompress_file(path: &Path, limit: u64) -> Result<TempPath, Recor
         };
         total += n as u64;
         if total > limit {
-            return Err(corrupt(format!("decompresses (zstd) to more than {} MiB; refused", limit >> 20)));
+            return Err(corrupt(format!(
+                "decompresses (zstd) to more than the {} MiB left of the recording's {} MiB share of the \
+                 temporary directory; refused",
+                limit >> 20,
+                crate::recording::budget::MAX_TEMP_BYTES >> 20
+            )));
         }
         out.write_all(&buf[..n]).map_err(|e| RecordingError::io(&temp, e))?;
     }
     out.flush().map_err(|e| RecordingError::io(&temp, e))?;
-    Ok(temp)
+    Ok((temp, total))
 }
 
 /// Decompresses one message's zstd frame, at most [`MAX_RECORD_BYTES`].

@@ -35,10 +35,11 @@ use rusqlite::types::ValueRef;
 use rusqlite::{Rows, Statement};
 use tempfile::TempPath;
 
-pub use self::compression::MAX_DECOMPRESSED_FILE_BYTES;
 use self::compression::{Mode, decompress_file, decompress_message, is_zstd};
 pub(crate) use self::sqlite::MAGIC;
 use self::sqlite::{Db3File, describe, quoted};
+pub use super::budget::MAX_TEMP_BYTES as MAX_DECOMPRESSED_FILE_BYTES;
+use super::budget::{MAX_TEMP_BYTES, MAX_TOPICS};
 use super::rosbag2::{files_with_extension, read_metadata};
 use super::{
     Format, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic, Warning, same_topic,
@@ -76,14 +77,14 @@ impl Db3Recording {
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
         let size = std::fs::metadata(path).map_err(|e| RecordingError::io(path, e))?.len();
         let file = Db3File::open(path, path, size)?;
-        let stored = file.metadata.as_ref().map(|yaml| super::rosbag2::parse(Path::new(""), yaml));
+        let stored = file.metadata.as_ref().map(super::rosbag2::parse);
         let mode = match &stored {
             Some(m) => {
                 compression::mode(path, m.compression_mode.as_deref(), m.compression_format.as_deref())?
             }
             None => Mode::None,
         };
-        Ok(Self::from_files(path, Format::Db3, vec![(file, None)], mode == Mode::Message, Vec::new()))
+        Self::from_files(path, Format::Db3, vec![(file, None)], mode == Mode::Message, Vec::new())
     }
 
     /// Opens a rosbag2 directory of `.db3` files: those its `metadata.yaml` lists, in order (all
@@ -103,8 +104,8 @@ impl Db3Recording {
             metadata.compression_mode.as_deref(),
             metadata.compression_format.as_deref(),
         )?;
-        let listed = !metadata.files.is_empty();
-        let paths = if listed { metadata.files } else { files_with_extension(dir, "db3")? };
+        let listed = metadata.files(dir)?;
+        let paths = if listed.is_empty() { files_with_extension(dir, "db3")? } else { listed };
         if paths.is_empty() {
             return Err(RecordingError::NotARecording {
                 path: dir.to_owned(),
@@ -113,8 +114,10 @@ impl Db3Recording {
         }
         let mut files = Vec::new();
         let mut failures = Vec::new();
+        // The recording's share of TMPDIR, spent by the copies of compressed files.
+        let mut temp_left = MAX_TEMP_BYTES;
         for path in paths {
-            match open_listed(dir, &path) {
+            match open_listed(dir, &path, &mut temp_left) {
                 Ok(file) => files.push(file),
                 Err(e) => failures.push(e),
             }
@@ -132,7 +135,7 @@ impl Db3Recording {
                 message: format!("a file of the bag is not read: {e}"),
             })
             .collect();
-        Ok(Self::from_files(dir, Format::Rosbag2Sqlite, files, mode == Mode::Message, warnings))
+        Self::from_files(dir, Format::Rosbag2Sqlite, files, mode == Mode::Message, warnings)
     }
 
     fn from_files(
@@ -141,7 +144,7 @@ impl Db3Recording {
         files: Vec<(Db3File, Option<TempPath>)>,
         compressed_messages: bool,
         mut open_warnings: Vec<Warning>,
-    ) -> Self {
+    ) -> Result<Self, RecordingError> {
         let mut info = RecordingInfo {
             path: path.to_owned(),
             format,
@@ -151,12 +154,18 @@ impl Db3Recording {
             size_bytes: 0,
         };
         let mut opened = Vec::new();
+        // Topic name → index into `info.topics`: each file lists every topic again.
+        let mut by_name: HashMap<String, usize> = HashMap::new();
         for (file, copy) in files {
             let mut topics = HashMap::new();
             for t in &file.topics {
-                let index = match info.topics.iter().position(|known| known.name == t.name) {
-                    Some(i) => i,
+                let index = match by_name.get(&t.name) {
+                    Some(&i) => i,
                     None => {
+                        if info.topics.len() >= MAX_TOPICS {
+                            return Err(too_many_topics(path));
+                        }
+                        by_name.insert(t.name.clone(), info.topics.len());
                         info.topics.push(Topic {
                             name: t.name.clone(),
                             type_name: t.type_name.clone(),
@@ -184,12 +193,25 @@ impl Db3Recording {
             }));
             opened.push(Opened { file, topics, _copy: copy });
         }
-        Self { info, files: opened, compressed_messages, open_warnings }
+        Ok(Self { info, files: opened, compressed_messages, open_warnings })
     }
 }
 
-/// Opens one file listed by a rosbag2 directory, `dir`.
-fn open_listed(dir: &Path, path: &Path) -> Result<(Db3File, Option<TempPath>), RecordingError> {
+/// A bag listing more than [`MAX_TOPICS`] topics, refused.
+pub(super) fn too_many_topics(path: &Path) -> RecordingError {
+    RecordingError::NotARecording {
+        path: path.to_owned(),
+        reason: format!("lists more than {MAX_TOPICS} topics, beyond any real bag's; refused"),
+    }
+}
+
+/// Opens one file listed by a rosbag2 directory, `dir`; a compressed one's copy takes its bytes
+/// out of `temp_left`, the recording's share of TMPDIR.
+fn open_listed(
+    dir: &Path,
+    path: &Path,
+    temp_left: &mut u64,
+) -> Result<(Db3File, Option<TempPath>), RecordingError> {
     let size = match std::fs::metadata(path) {
         Ok(m) => m.len(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -206,8 +228,17 @@ fn open_listed(dir: &Path, path: &Path) -> Result<(Db3File, Option<TempPath>), R
     // The bytes say whether a file is compressed, whatever its name or the metadata say: a
     // `.db3.zstd` someone decompressed by hand reads as well.
     if size > 0 && is_zstd(path)? {
-        let copy = decompress_file(path, MAX_DECOMPRESSED_FILE_BYTES)?;
+        let (copy, bytes) = decompress_file(path, *temp_left)?;
+        *temp_left -= bytes;
         let file = Db3File::open(path, &copy, size)?;
+        // SQLite holds the copy open: its name can go now, so that nothing is left in TMPDIR
+        // however the process ends (see `budget`). Elsewhere, it goes when the recording does.
+        #[cfg(unix)]
+        {
+            let _ = copy.close();
+            return Ok((file, None));
+        }
+        #[cfg(not(unix))]
         return Ok((file, Some(copy)));
     }
     Ok((Db3File::open(path, path, size)?, None))

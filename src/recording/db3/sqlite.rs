@@ -19,13 +19,13 @@
 //! page), which a read meets and reports as a warning.
 
 use std::collections::{HashMap, HashSet};
-use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use rusqlite::limits::Limit;
 use rusqlite::{Connection, ErrorCode, OpenFlags};
 
+use crate::recording::budget::MAX_TOPICS;
 use crate::recording::{MAX_RECORD_BYTES, RecordingError};
 
 /// The first 16 bytes of every SQLite 3 database.
@@ -114,7 +114,7 @@ pub(super) fn check_header(path: &Path, size: u64) -> Result<(), RecordingError>
     }
     let mut header = [0u8; HEADER_BYTES];
     let mut n = 0;
-    let mut file = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+    let mut file = crate::recording::files::open_regular(path)?;
     while n < HEADER_BYTES {
         match file.read(&mut header[n..]) {
             Ok(0) => break,
@@ -237,18 +237,22 @@ fn check_schema(conn: &Connection, path: &Path) -> Result<(), RecordingError> {
     Ok(())
 }
 
-/// The rows of `topics`, in id order.
+/// The rows of `topics`, in id order; more than [`MAX_TOPICS`] are refused, before they are
+/// all read.
 fn read_topics(conn: &Connection, path: &Path) -> Result<Vec<FileTopic>, RecordingError> {
     let doing = "reading the topics table";
     let mut stmt = conn
-        .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
+        .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id LIMIT ?1")
         .map_err(|e| sqlite_error(path, doing, e))?;
     let rows = stmt
-        .query_map([], |r| {
+        .query_map([MAX_TOPICS as i64 + 1], |r| {
             Ok(FileTopic { id: r.get(0)?, name: r.get(1)?, type_name: r.get(2)?, encoding: r.get(3)? })
         })
         .and_then(|rows| rows.collect::<Result<Vec<_>, _>>())
         .map_err(|e| sqlite_error(path, doing, e))?;
+    if rows.len() > MAX_TOPICS {
+        return Err(super::too_many_topics(path));
+    }
     Ok(rows)
 }
 

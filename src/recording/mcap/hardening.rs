@@ -25,7 +25,6 @@
 
 use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
-use std::fs::File;
 use std::path::Path;
 
 use mcap::records::{ChunkIndex, Record};
@@ -125,6 +124,21 @@ pub(super) enum McapDamage {
         /// Bytes it claims.
         size: u64,
     },
+    /// A chunk whose header says another size or compression than its chunk index.
+    #[error(
+        "its header says {header_size} bytes `{header_compression}`, its chunk index {index_size} bytes \
+         `{index_compression}`"
+    )]
+    IndexDisagrees {
+        /// The uncompressed size the chunk's header claims.
+        header_size: u64,
+        /// The compression the chunk's header names.
+        header_compression: String,
+        /// The uncompressed size the chunk index claims.
+        index_size: u64,
+        /// The compression the chunk index names.
+        index_compression: String,
+    },
     /// A chunk whose records do not match its CRC.
     #[error("its CRC does not match (stored {stored:#010x}, computed {computed:#010x})")]
     Crc {
@@ -175,7 +189,7 @@ pub(super) fn read_summary(path: &Path, size: u64) -> Result<Option<Summary>, Re
     let Some(footer_pos) = size.checked_sub(FOOTER_AND_MAGIC).filter(|&p| p >= MAGIC.len() as u64) else {
         return Ok(None);
     };
-    let file = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+    let file = super::super::files::open_regular(path)?;
     let mut footer = [0u8; FOOTER_AND_MAGIC as usize];
     read_at(&file, footer_pos, &mut footer).map_err(|e| RecordingError::io(path, e))?;
     const FOOTER: u8 = 0x02;
@@ -344,7 +358,7 @@ pub(super) fn linear_pass(
             return Ok(());
         }};
     }
-    let file = File::open(path).map_err(|e| RecordingError::io(path, e))?;
+    let file = super::super::files::open_regular(path)?;
     let mut magic = [0u8; 8];
     if size < 8 || read_at(&file, 0, &mut magic).is_err() || magic != MAGIC {
         stop!(0, McapDamage::NoMagic);

@@ -3,12 +3,15 @@
 //! An indexed file (one with a summary and chunk indexes, as `ros2 bag record` writes) is read
 //! through its chunk index: chunks holding none of the wanted channels are skipped without being
 //! read, the rest are decompressed in parallel batches and their messages delivered in log-time
-//! order. A file without a usable summary (unindexed, or truncated before its footer) is read
+//! order. The index is checked at open: each chunk is listed once (an entry repeating an offset
+//! is dropped), inside the file, and overlapping no other; a batch holds no more decompressed
+//! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see [`super::budget`]). A file without a usable summary (unindexed, or truncated before its footer) is read
 //! front to back, and its topics are learnt by a first pass at open. The record layer under both
 //! (summary, records, chunks) is in [`hardening`], which says why it is not the `mcap` crate's.
 
 mod hardening;
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -20,21 +23,19 @@ use self::hardening::{
     McapDamage, decompress_chunk, linear_pass, parse_checked, read_summary, schema_of, walk_records,
 };
 use super::bounded::read_at;
+use super::budget::{HELD_CHUNK_BYTES, MAX_TOPICS};
 use super::rosbag2::{files_with_extension, read_metadata};
 use super::{
     Format, MAX_RECORD_BYTES, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic,
     TopicSchema, Warning, same_topic,
 };
 
-/// How many chunks are decompressed at once, per core. Two such batches are in memory at a time
-/// (one being delivered while the next is decompressed), so memory stays a few chunks per core.
-const CHUNKS_PER_CORE: usize = 2;
-
 /// A single MCAP file, or a rosbag2 directory of them, ready to stream.
 pub struct McapRecording {
     info: RecordingInfo,
     files: Vec<McapFile>,
-    /// Topic name → the schema of its channel (the first file's, in a rosbag2 directory).
+    /// Topic name ([`schema_key`]) → the schema of its channel (the first file's, in a rosbag2
+    /// directory).
     schemas: HashMap<String, TopicSchema>,
 }
 
@@ -43,8 +44,11 @@ struct McapFile {
     size: u64,
     /// Channel id → index into `info.topics`.
     channels: HashMap<u16, usize>,
-    /// Chunk indexes, when the file has a summary that lists them.
+    /// Chunk indexes, when the file has a summary that lists them: each chunk once, in the
+    /// file, overlapping none other ([`checked_chunks`]).
     chunks: Option<Vec<ChunkIndex>>,
+    /// What was wrong with the chunk index at open: reported by every read.
+    open_warnings: Vec<Warning>,
 }
 
 struct Scanned {
@@ -54,6 +58,7 @@ struct Scanned {
     start_ns: Option<u64>,
     end_ns: Option<u64>,
     chunks: Option<Vec<ChunkIndex>>,
+    warnings: Vec<String>,
 }
 
 impl McapRecording {
@@ -86,7 +91,7 @@ impl McapRecording {
                 ),
             });
         }
-        let mut files = metadata.files;
+        let mut files = metadata.files(dir)?;
         if files.is_empty() {
             files = files_with_extension(dir, "mcap")?;
         }
@@ -110,6 +115,8 @@ impl McapRecording {
         };
         let mut files = Vec::new();
         let mut schemas = HashMap::new();
+        // Topic name → index into `info.topics`: 65 535 channels must not cost a search each.
+        let mut by_name: HashMap<String, usize> = HashMap::new();
         for file_path in paths {
             let size = std::fs::metadata(&file_path).map_err(|e| RecordingError::io(&file_path, e))?.len();
             let scanned = scan(&file_path, size)?;
@@ -117,9 +124,9 @@ impl McapRecording {
             for (id, (topic, type_name, encoding)) in scanned.channels {
                 let count = scanned.counts.get(&id).copied();
                 if let Some(schema) = scanned.schemas.get(&id) {
-                    schemas.entry(topic.clone()).or_insert_with(|| schema.clone());
+                    schemas.entry(schema_key(&topic).to_owned()).or_insert_with(|| schema.clone());
                 }
-                let index = match info.topics.iter().position(|t| t.name == topic) {
+                let index = match by_name.get(&topic).copied() {
                     Some(i) => {
                         let t = &mut info.topics[i];
                         t.message_count = match (t.message_count, count) {
@@ -129,6 +136,15 @@ impl McapRecording {
                         i
                     }
                     None => {
+                        if info.topics.len() >= MAX_TOPICS {
+                            return Err(RecordingError::NotARecording {
+                                path: path.to_owned(),
+                                reason: format!(
+                                    "lists more than {MAX_TOPICS} topics, beyond any real recording's; refused"
+                                ),
+                            });
+                        }
+                        by_name.insert(topic.clone(), info.topics.len());
                         info.topics.push(Topic { name: topic, type_name, encoding, message_count: count });
                         info.topics.len() - 1
                     }
@@ -138,10 +154,20 @@ impl McapRecording {
             info.start_ns = min_opt(info.start_ns, scanned.start_ns);
             info.end_ns = info.end_ns.max(scanned.end_ns);
             info.size_bytes += size;
-            files.push(McapFile { path: file_path, size, channels, chunks: scanned.chunks });
+            let open_warnings = scanned
+                .warnings
+                .into_iter()
+                .map(|message| Warning { file: file_path.clone(), topic: None, time_s: None, message })
+                .collect();
+            files.push(McapFile { path: file_path, size, channels, chunks: scanned.chunks, open_warnings });
         }
         Ok(Self { info, files, schemas })
     }
+}
+
+/// The key of a topic's schema: its name without leading slashes, as [`same_topic`] compares.
+pub(super) fn schema_key(topic: &str) -> &str {
+    topic.trim_start_matches('/')
 }
 
 fn min_opt(a: Option<u64>, b: Option<u64>) -> Option<u64> {
@@ -169,13 +195,15 @@ fn scan(path: &Path, size: u64) -> Result<Scanned, RecordingError> {
                 summary.chunk_indexes.iter().map(|c| c.message_end_time).max(),
             ),
         };
+        let (chunks, warnings) = checked_chunks(summary.chunk_indexes, size);
         return Ok(Scanned {
             channels,
             schemas: summary.schemas,
             counts,
             start_ns,
             end_ns,
-            chunks: Some(summary.chunk_indexes),
+            chunks: Some(chunks),
+            warnings,
         });
     }
     // No index: learn the topics by streaming the file once.
@@ -186,6 +214,7 @@ fn scan(path: &Path, size: u64) -> Result<Scanned, RecordingError> {
         start_ns: None,
         end_ns: None,
         chunks: None,
+        warnings: Vec::new(),
     };
     let mut first_error = None;
     let mut schemas: HashMap<u16, TopicSchema> = HashMap::new();
@@ -226,6 +255,85 @@ fn scan(path: &Path, size: u64) -> Result<Scanned, RecordingError> {
     Ok(scanned)
 }
 
+/// The chunk indexes of a file of `size` bytes that can be read, in file order: each chunk once
+/// (an entry repeating an offset names a chunk already listed: one index naming a 10 MiB chunk
+/// 20 000 times must not decompress it 20 000 times), each inside the file and no larger than
+/// [`MAX_RECORD_BYTES`], none overlapping the one before it. What was dropped, and why, in one
+/// line per reason.
+fn checked_chunks(mut chunks: Vec<ChunkIndex>, size: u64) -> (Vec<ChunkIndex>, Vec<String>) {
+    chunks.sort_by_key(|c| (c.chunk_start_offset, c.chunk_length));
+    let (mut repeated, mut outside, mut overlapping) = (0usize, Vec::new(), Vec::new());
+    let mut kept: Vec<ChunkIndex> = Vec::with_capacity(chunks.len());
+    for c in chunks {
+        let end = c.chunk_start_offset.checked_add(c.chunk_length);
+        if end.is_none_or(|e| e > size)
+            || c.chunk_length < 9
+            || c.chunk_length > MAX_RECORD_BYTES as u64
+            || c.uncompressed_size > MAX_RECORD_BYTES as u64
+        {
+            outside.push(c.chunk_start_offset);
+            continue;
+        }
+        match kept.last() {
+            Some(last) if last.chunk_start_offset == c.chunk_start_offset => repeated += 1,
+            Some(last) if last.chunk_start_offset + last.chunk_length > c.chunk_start_offset => {
+                overlapping.push(c.chunk_start_offset)
+            }
+            _ => kept.push(c),
+        }
+    }
+    let mut warnings = Vec::new();
+    if repeated > 0 {
+        warnings.push(format!(
+            "the chunk index lists {repeated} chunk(s) again at an offset already listed; each chunk is read once"
+        ));
+    }
+    if let Some(first) = outside.first() {
+        warnings.push(format!(
+            "{} chunk index entr(ies) point outside the file or claim more than {} MiB (the first at offset \
+             {first}); skipped",
+            outside.len(),
+            MAX_RECORD_BYTES >> 20
+        ));
+    }
+    if let Some(first) = overlapping.first() {
+        warnings.push(format!(
+            "{} chunk index entr(ies) overlap the chunk before them (the first at offset {first}); skipped",
+            overlapping.len()
+        ));
+    }
+    (kept, warnings)
+}
+
+/// What a chunk costs the read budget, bytes: its decompressed records, and while it is being
+/// decompressed its compressed bytes too (an uncompressed chunk's records are its bytes).
+fn chunk_cost(c: &ChunkIndex) -> u64 {
+    let compressed = if c.compression.is_empty() { 0 } else { c.chunk_length };
+    c.uncompressed_size.max(c.chunk_length).saturating_add(compressed)
+}
+
+/// `todo` cut into batches of at most half of [`HELD_CHUNK_BYTES`] each (a chunk larger than
+/// that is a batch alone), in order: a batch is delivered while the next is decompressed, and
+/// the two together stay within the budget.
+fn batches<'a>(todo: &[&'a ChunkIndex]) -> Vec<Vec<&'a ChunkIndex>> {
+    let mut out: Vec<Vec<&ChunkIndex>> = Vec::new();
+    let mut cost = 0u64;
+    for &c in todo {
+        let this = chunk_cost(c);
+        match out.last_mut() {
+            Some(batch) if cost.saturating_add(this) <= HELD_CHUNK_BYTES / 2 => {
+                batch.push(c);
+                cost += this;
+            }
+            _ => {
+                out.push(vec![c]);
+                cost = this;
+            }
+        }
+    }
+    out
+}
+
 /// A message in a decompressed chunk, waiting to be delivered in log-time order. Its payload is
 /// not copied out: it is `data` of the records of chunk `chunk` in its batch.
 struct Pending {
@@ -235,7 +343,8 @@ struct Pending {
     data: std::ops::Range<usize>,
 }
 
-/// A decompressed chunk's records, and its messages on the wanted channels.
+/// A decompressed chunk's records (the buffer its [`Pending`] ranges index), and its messages on
+/// the wanted channels.
 type ReadChunk = (Vec<u8>, Vec<Pending>);
 
 /// Reads, checks and decompresses one chunk, keeping the messages of `wanted` channels.
@@ -259,16 +368,38 @@ fn read_chunk(
     }
     let mut buf = vec![0u8; index.chunk_length as usize];
     read_at(file, index.chunk_start_offset, &mut buf).map_err(McapDamage::Read)?;
-    let (opcode, rest) = (buf[0], &buf[9..]);
-    let Ok(Record::Chunk { header, data }) = parse_checked(opcode, rest) else {
-        return Err(McapDamage::NotAChunk(index.chunk_start_offset));
+    // An uncompressed chunk's records are a range of `buf`, kept as they are: no copy.
+    let (decompressed, range) = {
+        let (opcode, rest) = (buf[0], &buf[9..]);
+        let Ok(Record::Chunk { header, data }) = parse_checked(opcode, rest) else {
+            return Err(McapDamage::NotAChunk(index.chunk_start_offset));
+        };
+        if header.uncompressed_size > MAX_RECORD_BYTES as u64 {
+            return Err(McapDamage::ChunkTooLarge(header.uncompressed_size));
+        }
+        // The index's sizes are what the budget counted: the header must agree with them.
+        if header.uncompressed_size != index.uncompressed_size || header.compression != index.compression {
+            return Err(McapDamage::IndexDisagrees {
+                header_size: header.uncompressed_size,
+                header_compression: header.compression,
+                index_size: index.uncompressed_size,
+                index_compression: index.compression.clone(),
+            });
+        }
+        match decompress_chunk(&header, &data, false)? {
+            Cow::Borrowed(records) => {
+                let start = records.as_ptr().addr() - buf.as_ptr().addr();
+                (None, start..start + records.len())
+            }
+            Cow::Owned(records) => {
+                let n = records.len();
+                (Some(records), 0..n)
+            }
+        }
     };
-    if header.uncompressed_size > MAX_RECORD_BYTES as u64 {
-        return Err(McapDamage::ChunkTooLarge(header.uncompressed_size));
-    }
-    let records = decompress_chunk(&header, &data, false)?.into_owned();
+    let records = decompressed.unwrap_or(buf);
     let mut out = Vec::new();
-    walk_records(&records, |opcode, body| {
+    walk_records(&records[range], |opcode, body| {
         // Message: channel id u16, sequence u32, log time u64, publish time u64, then the data.
         const MESSAGE: u8 = 0x05;
         if opcode != MESSAGE {
@@ -305,7 +436,7 @@ impl McapFile {
         outcome: &mut ReadOutcome,
         sink: &mut dyn FnMut(RawMessage<'_>),
     ) -> Result<(), RecordingError> {
-        let file = File::open(&self.path).map_err(|e| RecordingError::io(&self.path, e))?;
+        let file = super::files::open_regular(&self.path)?;
         // A chunk whose message index lists none of the wanted channels is never read. A writer
         // that wrote no message indexes leaves the map empty: such chunks must be read.
         let mut todo: Vec<&ChunkIndex> = chunks
@@ -316,26 +447,33 @@ impl McapFile {
             })
             .collect();
         todo.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
-        let batch = CHUNKS_PER_CORE * rayon::current_num_threads().max(1);
-        let groups: Vec<&[&ChunkIndex]> = todo.chunks(batch).collect();
+        let groups = batches(&todo);
+        let cost = |group: &[&ChunkIndex]| group.iter().map(|c| chunk_cost(c)).sum::<u64>();
         let read_group = |group: &[&ChunkIndex]| -> Vec<(u64, Result<ReadChunk, McapDamage>)> {
             group
                 .par_iter()
                 .map(|c| (c.message_start_time, read_chunk(&file, self.size, c, wanted)))
                 .collect()
         };
-        // Each batch is decompressed on the pool while the one before it is delivered here.
+        // Each batch is decompressed on the pool while the one before it is delivered here, when
+        // the two fit in the budget together; a batch of one large chunk waits its turn.
         let mut ready = groups.first().map(|g| read_group(g));
         for i in 0..groups.len() {
             let results = ready.take().unwrap_or_default();
             let mut next = None;
+            let next_group = groups.get(i + 1);
+            let overlap =
+                next_group.is_some_and(|g| cost(&groups[i]).saturating_add(cost(g)) <= HELD_CHUNK_BYTES);
             rayon::in_place_scope(|s| {
-                if let Some(group) = groups.get(i + 1) {
+                if let Some(group) = next_group.filter(|_| overlap) {
                     let (next, read_group) = (&mut next, &read_group);
                     s.spawn(move |_| *next = Some(read_group(group)));
                 }
                 self.deliver(info, results, outcome, sink);
             });
+            if let Some(group) = next_group.filter(|_| !overlap) {
+                next = Some(read_group(group));
+            }
             ready = next;
         }
         Ok(())
@@ -423,7 +561,7 @@ impl Recording for McapRecording {
     }
 
     fn schema(&self, topic: &str) -> Option<&TopicSchema> {
-        self.schemas.iter().find(|(name, _)| same_topic(name, topic)).map(|(_, s)| s)
+        self.schemas.get(schema_key(topic))
     }
 
     fn read(
@@ -433,6 +571,7 @@ impl Recording for McapRecording {
     ) -> Result<ReadOutcome, RecordingError> {
         let mut outcome = ReadOutcome::default();
         for file in &self.files {
+            outcome.warnings.extend(file.open_warnings.iter().cloned());
             let wanted = file.wanted(&self.info, topics);
             if wanted.is_empty() {
                 continue;
