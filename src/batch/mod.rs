@@ -238,6 +238,8 @@ pub struct BatchResult {
 /// not mistaken for an empty experiment.
 pub fn collect_recordings(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
     let mut out: Vec<PathBuf> = Vec::new();
+    // Each once: a search of the list per recording would be quadratic in a large experiment.
+    let mut seen: std::collections::HashSet<PathBuf> = std::collections::HashSet::new();
     for input in inputs {
         if !input.exists() {
             return Err(BatchError::Missing { path: input.clone() });
@@ -247,7 +249,7 @@ pub fn collect_recordings(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError
             return Err(BatchError::NoRecordings { path: input.clone() });
         }
         for f in found {
-            if !out.contains(&f) {
+            if seen.insert(f.clone()) {
                 out.push(f);
             }
         }

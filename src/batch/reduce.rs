@@ -33,7 +33,7 @@ pub enum ReduceError {
         dir: PathBuf,
     },
     /// A directory under `recordings/` named like a shard's but not one.
-    #[error("{}: not a shard partition (shard=I-of-N with I < N)", path.display())]
+    #[error("{}: not a shard partition (shard=I-of-N with I < N ≤ {})", path.display(), super::shard::MAX_SHARDS)]
     BadPartition {
         /// The directory.
         path: PathBuf,
@@ -47,7 +47,7 @@ pub enum ReduceError {
         counts: Vec<usize>,
     },
     /// Some shards have not written their results (yet).
-    #[error("{}: shard(s) {missing:?} of {count} have not written their results (still running, or failed?)", dir.display())]
+    #[error("{}: shard(s) {} of {count} have not written their results ({} missing; still running, or failed?)", dir.display(), first_few(missing), missing.len())]
     MissingShards {
         /// The directory.
         dir: PathBuf,
@@ -77,6 +77,14 @@ pub enum ReduceError {
     /// A shard's file could not be read.
     #[error(transparent)]
     Table(#[from] TableError),
+}
+
+/// The first few of `indices`, for a message: a run of a million shards may miss most of them.
+fn first_few(indices: &[usize]) -> String {
+    const SHOWN: usize = 10;
+    let list: Vec<String> = indices.iter().take(SHOWN).map(usize::to_string).collect();
+    let more = if indices.len() > SHOWN { ", …" } else { "" };
+    format!("[{}{more}]", list.join(", "))
 }
 
 /// A reduced directory.
@@ -128,7 +136,8 @@ pub fn shard_files(dir: &Path) -> Result<(usize, Vec<PathBuf>), ReduceError> {
             });
         }
     };
-    let missing: Vec<usize> = (0..count).filter(|i| !shards.iter().any(|s| s.index == *i)).collect();
+    let present: std::collections::HashSet<usize> = shards.iter().map(|s| s.index).collect();
+    let missing: Vec<usize> = (0..count).filter(|i| !present.contains(i)).collect();
     if !missing.is_empty() {
         return Err(ReduceError::MissingShards { dir: dir.to_owned(), count, missing });
     }

@@ -111,7 +111,15 @@ pub enum ShardError {
     /// `--shards 0`.
     #[error("--shards must be at least 1")]
     ZeroShards,
+    /// More shards than [`MAX_SHARDS`].
+    #[error("{count} shards: at most {MAX_SHARDS} are run", count = .0)]
+    TooManyShards(usize),
 }
+
+/// Most shards a run may have: far more than any cluster runs, and few enough that listing a
+/// run's shards (`batch reduce`) costs nothing. A directory named `shard=0-of-4000000000` made
+/// `reduce` build a list of 4·10⁹ shards.
+pub const MAX_SHARDS: usize = 1 << 20;
 
 /// Shard `index` of `count` (0 ≤ index < count).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -126,9 +134,9 @@ impl Shard {
     /// The whole experiment as one shard.
     pub const ONE: Shard = Shard { index: 0, count: 1 };
 
-    /// Shard `index` of `count`, if 0 ≤ index < count.
+    /// Shard `index` of `count`, if 0 ≤ index < count ≤ [`MAX_SHARDS`].
     pub fn new(index: usize, count: usize) -> Option<Self> {
-        (index < count).then_some(Self { index, count })
+        (index < count && count <= MAX_SHARDS).then_some(Self { index, count })
     }
 
     /// Whether the recording with hash `hash` ([`path_hash`]) falls in this shard.
@@ -171,6 +179,9 @@ impl Shard {
         if let Some(count) = shards {
             if count == 0 {
                 return Err(ShardError::ZeroShards);
+            }
+            if count > MAX_SHARDS {
+                return Err(ShardError::TooManyShards(count));
             }
             let index = number("JOB_COMPLETION_INDEX", count)?.ok_or(ShardError::NoIndex { count })?;
             return Shard::new(index, count).ok_or_else(|| ShardError::Env {
@@ -239,6 +250,8 @@ impl Listed {
 /// trimmed; each path once, in order.
 pub fn parse_manifest(text: &str) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
+    // A manifest of 100 000 lines: a search of the list per line would be quadratic.
+    let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
     for line in text.lines() {
         let mut end = line.len();
         let mut prev_blank = true;
@@ -250,7 +263,7 @@ pub fn parse_manifest(text: &str) -> Vec<String> {
             prev_blank = c.is_whitespace();
         }
         let path = line[..end].trim();
-        if !path.is_empty() && !out.iter().any(|p| p == path) {
+        if !path.is_empty() && seen.insert(path) {
             out.push(path.to_owned());
         }
     }
