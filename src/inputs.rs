@@ -165,9 +165,10 @@ impl Ticks {
         self.ekf.is_empty()
     }
 
-    /// Log time of tick `k`, nanoseconds.
+    /// Log time of tick `k`, nanoseconds (saturating: the sampler emits no tick whose time
+    /// overflows, so only a tick past the grid could).
     pub fn time_ns(&self, k: usize) -> u64 {
-        self.start_ns + (k as f64 * self.dt_s * 1e9).round() as u64
+        self.start_ns.saturating_add((k as f64 * self.dt_s * 1e9).round() as u64)
     }
 
     /// Time of tick `k` since t_s, seconds.

@@ -94,8 +94,9 @@ pub static SETTINGS: &[SettingSpec] = &[
         unit: "Hz",
         paper: Some(1.0),
         help: "ticks per second; the vitals are defined on a slow grid (§III)",
-        min: 0.0,
-        min_exclusive: true,
+        // A slower grid is a tick a quarter of an hour apart; a rate near 0 made Δ overflow.
+        min: 0.01,
+        min_exclusive: false,
         max: 1000.0,
         step: 0.1,
         get: |p| p.sampling.rate_hz,
