@@ -621,11 +621,11 @@ fn inspect(
     write_profile: Option<PathBuf>,
     force: bool,
 ) -> Result<()> {
-    if let Some(out) = &write_profile
-        && out.exists()
-        && !force
-    {
-        return Err(WriteUsage(out.clone()).into());
+    if let Some(out) = &write_profile {
+        crate::output::check(&[out], &[&path])?;
+        if out.exists() && !force {
+            return Err(WriteUsage(out.clone()).into());
+        }
     }
     let (profile, source) = load_profile(&spec, topics, std::slice::from_ref(&path))?;
     let recording = recording::open(&path)?;
@@ -739,6 +739,9 @@ fn batch(args: BatchArgs, topics: &[TopicOverride]) -> Result<()> {
         Some(m) => crate::batch::shard::read_manifest(m)?,
         None => crate::batch::shard::list_paths(&args.recordings)?,
     };
+    let mut inputs: Vec<&std::path::Path> = list.iter().map(|l| l.path.as_path()).collect();
+    inputs.extend(args.manifest.as_deref());
+    crate::output::check(&[&out], &inputs)?;
     let mine_files: Vec<PathBuf> =
         crate::batch::shard::select(&list, shard).iter().map(|r| r.path.clone()).collect();
     let (profile, source) = load_profile(&args.profile, topics, &mine_files)?;
@@ -790,6 +793,17 @@ fn kill_after() -> Option<usize> {
     std::env::var("ROBOT_VITALS_TEST_KILL_AFTER").ok()?.parse().ok()
 }
 
+/// Refuses, before anything is read, an output (of those given) that is or lies inside one of
+/// `inputs` ([`crate::output::check`]).
+fn check_outputs(
+    outputs: &[Option<&std::path::Path>],
+    inputs: &[PathBuf],
+) -> Result<(), crate::output::Overlap> {
+    let outputs: Vec<&std::path::Path> = outputs.iter().flatten().copied().collect();
+    let inputs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
+    crate::output::check(&outputs, &inputs)
+}
+
 /// Prints what an unsharded `batch` prints for `result`, writes its CSV and plot.
 fn batch_output(
     result: &crate::batch::BatchResult,
@@ -822,6 +836,7 @@ fn batch_here(
     topics: &[TopicOverride],
 ) -> Result<()> {
     let files = crate::batch::collect_recordings(inputs)?;
+    check_outputs(&[out.as_deref(), plot.as_deref()], &files)?;
     let (profile, source) = load_profile(profile, topics, &files)?;
     let bar = count_bar("analysing", files.len());
     let result =
@@ -831,6 +846,11 @@ fn batch_here(
 }
 
 fn reduce(dir: &std::path::Path, out: Option<PathBuf>, plot: Option<PathBuf>) -> Result<()> {
+    // The files read are the shards' recordings tables; a directory that has none is reduce's
+    // to refuse.
+    if let Ok((_, files)) = crate::batch::reduce::shard_files(dir) {
+        check_outputs(&[out.as_deref(), plot.as_deref()], &files)?;
+    }
     let reduced = crate::batch::reduce::reduce(dir)?;
     batch_output(&reduced.result, &reduced.profile_source, out, plot)
 }
@@ -844,6 +864,7 @@ fn evaluate(
 ) -> Result<()> {
     crate::evaluate::check_grace(grace_s)?;
     let files = crate::batch::collect_recordings(inputs)?;
+    check_outputs(&[out.as_deref()], &files)?;
     let (profile, source) = load_profile(profile, topics, &files)?;
     let bar = count_bar("analysing", files.len());
     let (runs, failures) = crate::evaluate::load(&files, &profile, &|| bar.inc(1))?;
@@ -871,6 +892,7 @@ fn fit(
     let degraded_files =
         if degraded.is_empty() { Vec::new() } else { crate::batch::collect_recordings(degraded)? };
     let all: Vec<PathBuf> = nominal_files.iter().chain(&degraded_files).cloned().collect();
+    check_outputs(&[Some(out)], &all)?;
     let (base_profile, source) = load_profile(base, topics, &all)?;
     let windows: Vec<Option<Vec<(f64, f64)>>> =
         degraded_files.iter().map(|f| crate::fit::read_fault_windows(f)).collect::<Result<_, _>>()?;
@@ -1007,11 +1029,15 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// 2 for a usage error the parser could not catch (an `--out` the tool does not write), 1 for
-/// everything else: input that cannot be used.
+/// 2 for a usage error the parser could not catch (an `--out` the tool does not write, or one
+/// over or inside an input), 1 for everything else: input that cannot be used.
 fn exit_code(e: &anyhow::Error) -> u8 {
     if e.chain().any(|c| {
-        c.is::<report::OutUsage>() || c.is::<TopicUsage>() || c.is::<WriteUsage>() || c.is::<LiveUsage>()
+        c.is::<report::OutUsage>()
+            || c.is::<TopicUsage>()
+            || c.is::<WriteUsage>()
+            || c.is::<LiveUsage>()
+            || c.is::<crate::output::Overlap>()
     }) {
         2
     } else {

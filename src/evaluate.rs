@@ -377,11 +377,11 @@ pub fn check_grace(grace_s: f64) -> Result<(), EvaluateError> {
     if grace_s.is_finite() && grace_s >= 0.0 { Ok(()) } else { Err(EvaluateError::Grace(grace_s)) }
 }
 
-/// Writes the report as pretty JSON to `path`.
+/// Writes the report as pretty JSON to `path`, atomically ([`crate::output::write_atomic`]).
 pub fn save_json(report: &Report, path: &Path) -> Result<(), EvaluateError> {
     let io = |source| EvaluateError::Io { path: path.to_owned(), source };
     let text = serde_json::to_string_pretty(report).map_err(|e| io(std::io::Error::other(e)))?;
-    std::fs::write(path, text + "\n").map_err(io)
+    crate::output::write_atomic(path, |f| std::io::Write::write_all(f, (text + "\n").as_bytes())).map_err(io)
 }
 
 fn num(v: Option<f64>, digits: usize) -> String {

@@ -33,7 +33,9 @@
 //! - [`report`] prints the summary and writes the per-tick CSV and JSON; [`export`] writes the
 //!   analysis as ROS messages (a tick as a `DiagnosticArray`, each series as `Float64`) into an
 //!   MCAP file, on the MCAP writer the simulator uses too; [`inspect`] lists a recording's topics
-//!   and what a profile can compute from them.
+//!   and what a profile can compute from them. Every file written goes through [`output`]:
+//!   under a temporary name, renamed when whole, and refused before the read when it is, or lies
+//!   inside, an input.
 //! - [`batch`] scores a whole experiment (one row per recording, Spearman's ρ of health and
 //!   T_comp, a plot), or one shard of it as Parquet for a cluster engine (`batch::shard`,
 //!   `batch::parquet`) and the shards reduced back to the same figures (`batch::reduce`);
@@ -76,6 +78,7 @@ pub mod inspect;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod mapping;
+pub mod output;
 pub mod profile;
 pub mod recording;
 pub mod report;

@@ -110,18 +110,15 @@ impl OutFormat {
     }
 
     /// Checks an `--out` of `recording` before anything is read: its format
-    /// ([`Self::from_path`]), `with_input` only with MCAP, and not the recording itself (which
-    /// the write would destroy).
+    /// ([`Self::from_path`]), `with_input` only with MCAP, and neither the recording itself nor
+    /// a file inside it (a rosbag2 directory), by identity ([`crate::output::check`]): the write
+    /// would destroy it.
     pub fn check(path: &Path, recording: &Path, with_input: bool) -> Result<Self, OutUsage> {
         let format = Self::from_path(path)?;
         if with_input && format != Self::Mcap {
             return Err(OutUsage::WithInput { path: path.to_owned() });
         }
-        if let (Ok(a), Ok(b)) = (std::fs::canonicalize(path), std::fs::canonicalize(recording))
-            && a == b
-        {
-            return Err(OutUsage::IsTheRecording { path: path.to_owned() });
-        }
+        crate::output::check(&[path], &[recording])?;
         Ok(format)
     }
 }
@@ -141,12 +138,9 @@ pub enum OutUsage {
         /// The path given.
         path: PathBuf,
     },
-    /// `--out` names the recording.
-    #[error("{}: --out is the recording itself", path.display())]
-    IsTheRecording {
-        /// The path given.
-        path: PathBuf,
-    },
+    /// `--out` is the recording, or lies inside it.
+    #[error(transparent)]
+    Overlap(#[from] crate::output::Overlap),
 }
 
 /// The extensions written, for messages: `.csv, .json or .mcap`.
@@ -192,9 +186,7 @@ pub fn write_out(
     let format = OutFormat::check(path, &info.path, with_input)?;
     let wrote = format!("wrote {}", path.display());
     let write_text = |write: &dyn Fn(&mut dyn Write) -> std::io::Result<()>| -> Result<String, OutError> {
-        let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        write(&mut out)?;
-        out.flush()?;
+        crate::output::write_atomic(path, |out| write(out))?;
         Ok(wrote.clone())
     };
     match format {

@@ -2,7 +2,6 @@
 //! one per vital's mean P, through the `csv` crate (quoting as RFC 4180 asks). A cell left empty
 //! is a value that does not exist: no T_comp, an unobserved vital.
 
-use std::io::Write as _;
 use std::path::Path;
 
 use super::{BatchError, Row};
@@ -71,12 +70,10 @@ pub fn write_csv(rows: &[Row], out: &mut dyn std::io::Write) -> std::io::Result<
     w.flush()
 }
 
-/// Writes the rows to the CSV file `path`.
+/// Writes the rows to the CSV file `path`, atomically ([`crate::output::write_atomic`]).
 pub fn save_csv(rows: &[Row], path: &Path) -> Result<(), BatchError> {
-    let err = |source| BatchError::Io { path: path.to_owned(), source };
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
-    write_csv(rows, &mut f).map_err(err)?;
-    f.flush().map_err(err)
+    crate::output::write_atomic(path, |f| write_csv(rows, f))
+        .map_err(|source| BatchError::Io { path: path.to_owned(), source })
 }
 
 #[cfg(test)]

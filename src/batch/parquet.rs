@@ -74,13 +74,12 @@ pub enum TableError {
     },
 }
 
-/// The hidden temporary name `path` is written under before the rename: in the same
-/// directory (a rename across file systems is not atomic), with a leading dot and no
-/// `.parquet` ending so that no reader's glob picks it up, and this process's id so that a
-/// second writer of the same partition cannot interleave with the first.
+/// The hidden temporary name `path` is written under before the rename
+/// ([`crate::output::temp_name`]): in the same directory, with a leading dot and no `.parquet`
+/// ending so that no reader's glob picks it up, and this process's id so that a second writer
+/// of the same partition cannot interleave with the first.
 pub fn temp_name(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    crate::output::temp_name(path)
 }
 
 /// Removes what a killed writer left in `dir`: the temporary files of [`temp_name`] for
@@ -111,16 +110,12 @@ pub fn write_atomic(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
     }
-    let temp = temp_name(path);
-    let file = File::create(&temp).map_err(io(&temp))?;
-    let result = write(file)
-        .map_err(|e| TableError::Parquet { path: path.to_owned(), reason: e.to_string() })
-        .and_then(|file| file.sync_all().map_err(io(&temp)))
-        .and_then(|()| std::fs::rename(&temp, path).map_err(io(path)));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
-    }
-    result
+    // The temporary file goes with `target` if the write fails.
+    let target = crate::output::AtomicWrite::new(path);
+    let file = target.create().map_err(io(target.temp()))?;
+    let file =
+        write(file).map_err(|e| TableError::Parquet { path: path.to_owned(), reason: e.to_string() })?;
+    target.commit(file).map_err(io(path))
 }
 
 /// Snappy (every Parquet reader has it), the rest the library's defaults.

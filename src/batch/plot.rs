@@ -39,7 +39,10 @@ pub fn plot(rows: &[Row], stats: &ExperimentStats, path: &Path) -> Result<(), Ba
         |label: &str| Palette99::pick(labels.iter().position(|l| *l == label).unwrap_or(0)).to_rgba();
     let display = |l: &str| if l.is_empty() { "(none)".to_owned() } else { l.to_owned() };
 
-    let root = BitMapBackend::new(path, (1500, 520)).into_drawing_area();
+    // Drawn under a temporary name (with the extension, which picks the encoder), then renamed.
+    let target = crate::output::AtomicWrite::keeping_extension(path);
+    let temp = target.temp().to_owned();
+    let root = BitMapBackend::new(&temp, (1500, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (title, body) = root.split_vertically(40);
     let rho = match &stats.spearman {
@@ -185,5 +188,5 @@ pub fn plot(rows: &[Row], stats: &ExperimentStats, path: &Path) -> Result<(), Ba
     boxes(&panels[1], "average health per label", "average health", h0, h1, &health_of)?;
     boxes(&panels[2], "T_comp per label (reached runs)", "T_comp (s)", t0, t1, &t_of)?;
     root.present().map_err(|x| e(&x))?;
-    Ok(())
+    target.commit_written().map_err(|source| BatchError::Io { path: path.to_owned(), source })
 }

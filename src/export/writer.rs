@@ -4,8 +4,10 @@
 //! they come, so memory stays bounded for a recording of any length; each channel numbers its
 //! own messages (the MCAP `sequence`) from 0.
 //!
-//! The simulator and the analysis export write through this; the test kit has its own writer
-//! (src/testkit/mcap.rs), which takes the layout options from each test.
+//! The simulator, the analysis export and the monitor's recording write through this; the test
+//! kit has its own writer (src/testkit/mcap.rs), which takes the layout options from each test.
+//! The file is written under a temporary name and renamed when [`McapWriter::finish`] has made
+//! it whole ([`crate::output::AtomicWrite`]): a writer dropped before that leaves nothing.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -15,6 +17,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::schema;
+use crate::output::AtomicWrite;
 use crate::recording::TopicSchema;
 use crate::recording::messages::encode_cdr;
 
@@ -45,6 +48,7 @@ pub enum WriteError {
 /// An MCAP file being written.
 pub struct McapWriter {
     writer: mcap::Writer<BufWriter<File>>,
+    target: AtomicWrite,
     path: PathBuf,
     /// The next sequence number of each channel, by channel id.
     sequence: BTreeMap<u16, u32>,
@@ -53,10 +57,12 @@ pub struct McapWriter {
 }
 
 impl McapWriter {
-    /// Creates `path` and writes the header: MCAP `profile` (`ros2` when every channel is CDR
-    /// with `ros2msg` schemas) and `library` (who wrote it).
+    /// Starts `path` (under its temporary name until [`Self::finish`]) and writes the header:
+    /// MCAP `profile` (`ros2` when every channel is CDR with `ros2msg` schemas) and `library`
+    /// (who wrote it).
     pub fn create(path: &Path, profile: &str, library: &str) -> Result<Self, WriteError> {
-        let file = File::create(path).map_err(|source| WriteError::Io { path: path.to_owned(), source })?;
+        let target = AtomicWrite::new(path);
+        let file = target.create().map_err(|source| WriteError::Io { path: path.to_owned(), source })?;
         let options = mcap::WriteOptions::new()
             .profile(profile)
             .library(library)
@@ -67,7 +73,14 @@ impl McapWriter {
         let writer = options
             .create(BufWriter::new(file))
             .map_err(|source| WriteError::Mcap { path: path.to_owned(), source })?;
-        Ok(Self { writer, path: path.to_owned(), sequence: BTreeMap::new(), messages: 0, last_time_ns: 0 })
+        Ok(Self {
+            writer,
+            target,
+            path: path.to_owned(),
+            sequence: BTreeMap::new(),
+            messages: 0,
+            last_time_ns: 0,
+        })
     }
 
     fn mcap_err(&self) -> impl FnOnce(mcap::McapError) -> WriteError + use<> {
@@ -132,13 +145,13 @@ impl McapWriter {
         self.write(channel, time_ns, &encode_cdr(message))
     }
 
-    /// Writes the summary and footer and closes the file; returns the number of messages
-    /// written and the log time of the last, nanoseconds.
+    /// Writes the summary and footer, closes the file and gives it its name; returns the number
+    /// of messages written and the log time of the last, nanoseconds.
     pub fn finish(mut self) -> Result<(u64, u64), WriteError> {
         self.writer.finish().map_err(self.mcap_err())?;
-        let path = self.path.clone();
-        let mut inner = self.writer.into_inner();
-        std::io::Write::flush(&mut inner).map_err(|source| WriteError::Io { path, source })?;
+        let io = |source| WriteError::Io { path: self.path.clone(), source };
+        let file = self.writer.into_inner().into_inner().map_err(|e| io(e.into_error()))?;
+        self.target.commit(file).map_err(io)?;
         Ok((self.messages, self.last_time_ns))
     }
 }

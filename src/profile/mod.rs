@@ -412,12 +412,9 @@ impl Profile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "profile.yaml".into());
-        let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
-        {
-            let mut f = std::fs::File::create(&tmp).map_err(err)?;
-            f.write_all(text.as_bytes()).map_err(err)?;
-            f.sync_all().map_err(err)?;
-        }
+        let target = crate::output::AtomicWrite::new(path);
+        let mut f = target.create().map_err(err)?;
+        f.write_all(text.as_bytes()).map_err(err)?;
         if path.exists() {
             let bak = dir.join(format!("{file_name}.bak"));
             // A hard link keeps `path` in place while the backup is made, so there is no moment
@@ -427,11 +424,7 @@ impl Profile {
                 std::fs::copy(path, &bak).map_err(err)?;
             }
         }
-        std::fs::rename(&tmp, path).map_err(err)?;
-        if let Ok(d) = std::fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
+        target.commit(f).map_err(err)
     }
 }
 
