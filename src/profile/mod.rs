@@ -23,6 +23,60 @@ pub use crate::settings::{
 use crate::vitals::{self, Context, ParamKind, Vital};
 pub use table::{SETTINGS, SettingSpec, setting};
 
+/// `s` as a YAML double-quoted scalar on one line, which reads back as `s` whatever it holds.
+///
+/// Not `{:?}`: Rust's escapes are not YAML's (`\u{7f}` is no YAML escape, and a profile with it
+/// did not load). Not `serde_yaml::to_string` either: it writes a string holding a line break as
+/// a literal block over several lines, which cannot sit on a `key: value  # comment` line. So
+/// every character YAML's reader would refuse raw or take as a line break (C0 and C1 controls,
+/// DEL, U+2028, U+2029, U+FEFF, U+FFFE, U+FFFF) is written as a YAML escape, with `"` and `\`.
+pub fn yaml_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            ' '..='~' => out.push(c),
+            c if yaml_printable(c) => out.push(c),
+            c if (c as u32) <= 0xff => {
+                let _ = write!(out, "\\x{:02x}", c as u32);
+            }
+            c if (c as u32) <= 0xffff => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => {
+                let _ = write!(out, "\\U{:08x}", c as u32);
+            }
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Whether YAML's reader takes `c` raw, as itself, outside ASCII (see [`yaml_string`]).
+fn yaml_printable(c: char) -> bool {
+    let c = c as u32;
+    ((0xa0..=0xd7ff).contains(&c) || (0xe000..=0xfffd).contains(&c) || c >= 0x1_0000)
+        && !matches!(c, 0x2028 | 0x2029 | 0xfeff)
+}
+
+/// `text` made safe for a YAML comment: on one line, with nothing YAML's reader refuses. A
+/// comment ends at a line break, so a file name holding one would have put the rest of it on a
+/// line of its own, as YAML; such characters are written as Rust escapes (`\n`, `\u{7f}`).
+fn comment(text: &str) -> String {
+    text.chars()
+        .map(|c| match c {
+            ' '..='~' => c.to_string(),
+            c if yaml_printable(c) => c.to_string(),
+            c => c.escape_default().to_string(),
+        })
+        .collect()
+}
+
 /// The settings of [`SETTINGS`] under `prefix` (e.g. `health.`), one commented line each.
 fn write_settings(out: &mut String, profile: &Profile, prefix: &str) {
     for spec in SETTINGS.iter().filter(|s| s.key.starts_with(prefix)) {
@@ -309,20 +363,20 @@ impl Profile {
         let note = |out: &mut String, input: Input| {
             for (_, lines) in notes.iter().filter(|(i, _)| *i == input) {
                 for line in lines {
-                    let _ = writeln!(out, "  # {line}");
+                    let _ = writeln!(out, "  # {}", comment(line));
                 }
             }
         };
         let mut out = String::new();
         for line in header {
-            let _ = writeln!(out, "# {line}");
+            let _ = writeln!(out, "# {}", comment(line));
         }
         let q = |s: &Option<String>| match s {
-            Some(s) => format!("{s:?}"),
+            Some(s) => yaml_string(s),
             None => "null".into(),
         };
         let _ = writeln!(out, "robot:");
-        let _ = writeln!(out, "  name: {:?}", full.robot.name);
+        let _ = writeln!(out, "  name: {}", yaml_string(&full.robot.name));
         write_settings(&mut out, &full, "robot.");
         let _ = writeln!(out, "topics:");
         let t = &full.topics;
@@ -338,11 +392,11 @@ impl Profile {
         note(&mut out, Input::Goal);
         let goal = match &t.goal {
             None => "null".to_owned(),
-            Some(TopicChoice::One(name)) => format!("{name:?}"),
+            Some(TopicChoice::One(name)) => yaml_string(name),
             Some(TopicChoice::InOrder(names)) => {
                 format!(
                     "[{}]  # tried in order",
-                    names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ")
+                    names.iter().map(|n| yaml_string(n)).collect::<Vec<_>>().join(", ")
                 )
             }
         };
@@ -479,6 +533,61 @@ mod tests {
         let text = p.to_yaml(&["test".into()]);
         let back = Profile::from_yaml(&text, Path::new("saved.yaml")).unwrap();
         assert_eq!(back, p.complete());
+    }
+
+    #[test]
+    fn a_rate_outside_a_hundredth_to_a_thousand_hertz_is_refused() {
+        for (rate, ok) in
+            [("1.0e-300", false), ("0.001", false), ("0.01", true), ("1000", true), ("1000.5", false)]
+        {
+            let text = husky_text().replacen("rate_hz: 1.0", &format!("rate_hz: {rate}"), 1);
+            let result = Profile::from_yaml(&text, Path::new("x.yaml"));
+            assert_eq!(result.is_ok(), ok, "{rate}: {result:?}");
+            if let Err(e) = result {
+                assert!(
+                    e.to_string().contains("sampling.rate_hz") && e.to_string().contains("[0.01, 1000]"),
+                    "{e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn names_with_yaml_escapes_and_comments_with_line_breaks_load_back() {
+        let mut p = Profile::built_in("husky").unwrap();
+        p.robot.name = "robot \"7\"\\ \x7f\u{85}\u{2028}\u{feff}\u{ffff}\u{10ffff}".into();
+        p.topics.imu = Some("/imu\x7f".into());
+        p.topics.goal = Some(TopicChoice::InOrder(vec!["/goal, [1]".into(), "#not a comment".into()]));
+        let header = ["from bag\nrobot:\n  name: injected".to_owned(), "cr\rnel\u{85}ls\u{2028}".to_owned()];
+        let notes = [(Input::Imu, vec!["alternatives: /a\n/b\u{0}".to_owned()])];
+        let text = p.to_yaml_with_notes(&header, &notes);
+        let back =
+            Profile::from_yaml(&text, Path::new("escaped.yaml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back, p.complete());
+        // The header stays one comment line each: nothing was injected.
+        assert_eq!(text.lines().take_while(|l| l.starts_with('#')).count(), 2, "{text}");
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(256))]
+
+        #[test]
+        fn a_written_profile_loads_back_whatever_its_strings_hold(
+            name in proptest::prelude::any::<String>(),
+            topic in proptest::prelude::any::<String>(),
+            goals in proptest::collection::vec(proptest::prelude::any::<String>(), 1..3),
+            header in proptest::prelude::any::<String>(),
+        ) {
+            let mut p = Profile::built_in("husky").unwrap();
+            p.robot.name = name;
+            p.topics.scan = Some(topic);
+            p.topics.goal = Some(TopicChoice::InOrder(goals));
+            let notes = [(Input::Scan, vec![header.clone()])];
+            let text = p.to_yaml_with_notes(std::slice::from_ref(&header), &notes);
+            let back = Profile::from_yaml(&text, Path::new("written.yaml"));
+            proptest::prop_assert!(back.is_ok(), "{:?}\n{}", back.err(), text);
+            proptest::prop_assert_eq!(back.unwrap(), p.complete());
+        }
     }
 
     #[test]
