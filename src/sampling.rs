@@ -48,21 +48,6 @@ pub enum SamplingError {
         /// The mapped topics.
         topics: String,
     },
-    /// A tick's time t_s + k·Δ does not fit in 64 bits of nanoseconds: a log time near
-    /// `u64::MAX` (a corrupt stamp), or a tick period too long for the grid.
-    #[error(
-        "{}: {}log time {time_ns} ns: the tick grid's time overflows 64-bit nanoseconds (a corrupt log time?)",
-        path.display(),
-        topic.as_ref().map(|t| format!("topic {t}, ")).unwrap_or_default()
-    )]
-    TimeOverflow {
-        /// The recording.
-        path: std::path::PathBuf,
-        /// The topic of the message whose time the grid could not reach, when there is one.
-        topic: Option<String>,
-        /// That message's log time, nanoseconds.
-        time_ns: u64,
-    },
 }
 
 #[derive(Clone)]
@@ -215,37 +200,32 @@ struct Sampler<'p> {
     heard: [Option<(u64, u64, u64)>; Input::ALL.len()],
     /// Once the grid is full: the log time of the first message past it, and how many followed.
     full: Option<(u64, u64)>,
-    /// The message (log time, topic) whose time the grid's could not reach without overflowing
-    /// 64 bits: the grid stops there, as when full, and [`sample`] fails naming it.
-    overflow: Option<(u64, Option<String>)>,
     path: &'p std::path::Path,
 }
 
 impl Sampler<'_> {
-    /// The log time of the next tick, once the grid has started and while it fits in 64 bits
-    /// (the offset, a float cast, saturates; the sum is checked).
+    /// The log time of the next tick, once the grid has started and while it fits in 64 bits.
+    ///
+    /// Checked, where it wrapped: near `u64::MAX` (a corrupt log time) or with a Δ of years, the
+    /// sum came round to a small time, below every message, and the grid filled to
+    /// [`MAX_TICKS`] from seconds of data (a panic in debug builds). A tick past `u64::MAX` ns is
+    /// after every message there can be, so `None` ends the grid: no tick is missing, and none
+    /// is made up.
     fn next_tick_ns(&self, ticks: &Ticks) -> Option<u64> {
         let start = self.start_ns?;
+        // The offset, a float cast, saturates; the sum is what could wrap.
         start.checked_add((ticks.len() as f64 * self.dt_ns).round() as u64)
     }
 
     /// Emits every tick strictly before `t_ns`: all messages at or before those ticks are in.
-    /// False when the next tick's time overflows (the grid then stops, as when full).
-    fn emit_before(&mut self, ticks: &mut Ticks, t_ns: u64) -> bool {
-        loop {
-            let Some(tick) = self.next_tick_ns(ticks) else {
-                if self.start_ns.is_none() {
-                    return true;
-                }
-                self.full.get_or_insert((t_ns, 0));
-                return false;
-            };
+    fn emit_before(&mut self, ticks: &mut Ticks, t_ns: u64) {
+        while let Some(tick) = self.next_tick_ns(ticks) {
             if tick >= t_ns {
-                return true;
+                break;
             }
             if ticks.len() >= MAX_TICKS {
                 self.full.get_or_insert((t_ns, 0));
-                return true;
+                break;
             }
             self.emit(ticks);
         }
@@ -316,9 +296,7 @@ impl Sampler<'_> {
                 self.start_ns = Some(t);
             }
         } else {
-            if !self.emit_before(ticks, t) {
-                self.overflow.get_or_insert((t, Some(topic.clone())));
-            }
+            self.emit_before(ticks, t);
             if let Some((_, skipped)) = &mut self.full {
                 *skipped += 1;
                 return Outcome::Full;
@@ -348,22 +326,13 @@ impl Sampler<'_> {
         Outcome::Used
     }
 
-    fn finish(
-        mut self,
-        mut ticks: Ticks,
-        statuses: Vec<(Input, InputStatus)>,
-    ) -> Result<Ticks, SamplingError> {
+    fn finish(mut self, mut ticks: Ticks, statuses: Vec<(Input, InputStatus)>) -> Ticks {
         ticks.start_ns = self.start_ns.unwrap_or(0);
         if self.start_ns.is_some() {
             let end = ticks.end_ns;
-            if !self.emit_before(&mut ticks, end.saturating_add(1)) {
-                self.overflow.get_or_insert((end, None));
-            }
+            self.emit_before(&mut ticks, end.saturating_add(1));
         }
         let path = self.path.to_owned();
-        if let Some((time_ns, topic)) = self.overflow {
-            return Err(SamplingError::TimeOverflow { path, topic, time_ns });
-        }
         if let Some((t, n)) = self.full {
             ticks.warnings.push(Warning {
                 file: path.clone(),
@@ -409,7 +378,7 @@ impl Sampler<'_> {
                 s => (input, s),
             })
             .collect();
-        Ok(ticks)
+        ticks
     }
 }
 
@@ -447,7 +416,6 @@ pub fn sample(
             used: HashMap::new(),
             heard: [None; Input::ALL.len()],
             full: None,
-            overflow: None,
             path: &info.path,
         };
         let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
@@ -473,7 +441,7 @@ pub fn sample(
             }
         })?;
         ticks.warnings.extend(outcome.warnings);
-        sampler.finish(ticks, statuses.clone())
+        Ok::<_, SamplingError>(sampler.finish(ticks, statuses.clone()))
     };
     let mut ticks = run(recording, goal_has_messages, progress)?;
     if ticks.is_empty() && goal_has_messages && ticks.end_ns > 0 {
@@ -563,7 +531,6 @@ impl LiveSampler {
             used: HashMap::new(),
             heard: [None; Input::ALL.len()],
             full: None,
-            overflow: None,
             path: std::path::Path::new("live"),
         };
         Self { sampler, topics, statuses, dt_s: 1.0 / profile.sampling.rate_hz }
@@ -640,8 +607,7 @@ impl LiveSampler {
     /// message (a silent robot still has ticks, and its inputs go silent on them).
     pub fn advance(&mut self, ticks: &mut Ticks, t_ns: u64) {
         if self.sampler.full.is_none() {
-            // An overflow stops the grid as a full one does: it is then full.
-            let _ = self.sampler.emit_before(ticks, t_ns);
+            self.sampler.emit_before(ticks, t_ns);
         }
     }
 
