@@ -67,13 +67,39 @@ impl Codec {
 pub(crate) fn decompress(codec: Codec, data: &[u8], claimed: u64) -> (Vec<u8>, Option<io::Error>) {
     debug_assert!(claimed <= MAX_RECORD_BYTES as u64);
     let mut out = Vec::with_capacity(claimed.min(data.len() as u64 * 8 + 4096) as usize);
-    let limit = claimed.saturating_add(1);
+    let limit = claimed.saturating_add(1) as usize;
     let result = match codec {
-        Codec::Bz2 => bzip2::read::BzDecoder::new(data).take(limit).read_to_end(&mut out),
-        Codec::Lz4 => lz4::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out)),
-        Codec::Zstd => {
-            zstd::stream::read::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out))
-        }
+        Codec::Bz2 => read_up_to(bzip2::read::BzDecoder::new(data), &mut out, limit),
+        Codec::Lz4 => lz4::Decoder::new(data).and_then(|d| read_up_to(d, &mut out, limit)),
+        Codec::Zstd => zstd::stream::read::Decoder::new(data).and_then(|d| read_up_to(d, &mut out, limit)),
     };
     (out, result.err())
+}
+
+/// Reads `r` to its end into `out`, at most `limit` bytes. The buffer doubles as data comes but
+/// never past `limit`: `read_to_end` reserves past a full buffer before it knows the data has
+/// ended, so a chunk of 256 MiB ended in a buffer of 512 MiB.
+fn read_up_to(mut r: impl Read, out: &mut Vec<u8>, limit: usize) -> io::Result<()> {
+    let mut filled = out.len();
+    loop {
+        if filled == out.len() {
+            if filled >= limit {
+                return Ok(());
+            }
+            let grow = out.capacity().max(filled).max(64 * 1024).min(limit - filled);
+            out.reserve_exact(grow);
+            out.resize(filled + grow, 0);
+        }
+        match r.read(&mut out[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => {
+                out.truncate(filled);
+                return Err(e);
+            }
+        }
+    }
+    out.truncate(filled);
+    Ok(())
 }

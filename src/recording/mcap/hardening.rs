@@ -507,9 +507,12 @@ pub(super) fn decompress_chunk<'a>(
     if records.len() as u64 != size {
         return Err(McapDamage::SizeMismatch { got: records.len(), size });
     }
-    let computed = crc32fast::hash(&records);
-    if header.uncompressed_crc != 0 && computed != header.uncompressed_crc {
-        return Err(McapDamage::Crc { stored: header.uncompressed_crc, computed });
+    // A CRC of 0 is none (the specification's): nothing to compute it for.
+    if header.uncompressed_crc != 0 {
+        let computed = crc32fast::hash(&records);
+        if computed != header.uncompressed_crc {
+            return Err(McapDamage::Crc { stored: header.uncompressed_crc, computed });
+        }
     }
     Ok(records)
 }
