@@ -12,7 +12,7 @@ root=$(dirname "$here")
 shared=$root/../shared/data
 cut=$((64 * 1024))
 
-for target in decode_messages read_mcap read_bag; do
+for target in decode_messages read_mcap read_bag read_db3 read_rosbag2 load_profile read_faults; do
   mkdir -p "$here/corpus/$target"
   cp "$here/seeds/$target/"* "$here/corpus/$target/"
 done
@@ -36,6 +36,6 @@ else
   echo "seed.sh: $shared is absent; the corpora hold the committed seeds and sample_data only" >&2
 fi
 
-for target in decode_messages read_mcap read_bag; do
+for target in decode_messages read_mcap read_bag read_db3 read_rosbag2 load_profile read_faults; do
   echo "$target: $(ls "$here/corpus/$target" | wc -l) inputs, $(du -sh "$here/corpus/$target" | cut -f1)"
 done

@@ -1,7 +1,11 @@
 //! Writes the committed seeds in `fuzz/seeds/<target>/`: small, well-formed inputs that reach
 //! every path of each target (both encodings of every type; indexed MCAP with uncompressed, lz4
 //! and zstd chunks, CDR and ROS 1 payloads, and one without a summary; an indexed bag with none,
-//! bz2 and lz4 chunks, and one never closed). Deterministic: rerunning it rewrites the same bytes.
+//! bz2 and lz4 chunks, and one never closed; `.db3` files of Humble's and Jazzy's tables; rosbag2
+//! directories of either storage, one listing its file twice and one naming a file outside it;
+//! profiles and fault files), and in each container a recording whose log times end near the
+//! largest its format holds. Deterministic: rerunning it rewrites the same bytes, except the
+//! `.db3` files, which SQLite lays out alike but does not promise to.
 //!
 //! ```sh
 //! cd fuzz && cargo run --example make_seeds
@@ -141,6 +145,27 @@ fn mcap_seeds(dir: &Path) {
     write_file(dir, "seed-cdr-lz4-unindexed.mcap", &mcap_seed::<Cdr>(&cdr[..60], Some(Lz4), false));
 }
 
+/// One second of fused odometry at 10 Hz ending near `end_ns`: log times where a sum of a time
+/// and a tick period overflows.
+fn near_end<W: Wire>(end_ns: u64) -> Vec<Message> {
+    (0..10u64)
+        .map(|i| {
+            let t = end_ns - (10 - i) * 100_000_000;
+            Message::new(
+                "/odometry/filtered",
+                W::type_name("nav_msgs/msg/Odometry"),
+                t,
+                odometry::<W>(t, 0.1 * i as f64),
+            )
+        })
+        .collect()
+}
+
+fn mcap_near_max_seed(dir: &Path) {
+    let m = near_end::<Cdr>(u64::MAX - 50_000_000);
+    write_file(dir, "seed-times-near-max.mcap", &mcap_seed::<Cdr>(&m, None, true));
+}
+
 // ---- read_bag: chunks cycling through every compression ----
 
 /// A bag of `messages` in chunks of `per_chunk`, their compression cycling through none, bz2
@@ -158,13 +183,108 @@ fn bag_seeds(dir: &Path) {
     let ros1 = drive::<Ros1>();
     write_file(dir, "seed-indexed.bag", &bag_seed(&ros1, 25, true));
     write_file(dir, "seed-unclosed.bag", &bag_seed(&ros1[..40], 12, false));
+    // A bag's time is u32 seconds and u32 nanoseconds: its largest is about 4.3e18 ns.
+    let end = u64::from(u32::MAX) * 1_000_000_000 + 999_999_999;
+    write_file(dir, "seed-times-near-max.bag", &bag_seed(&near_end::<Ros1>(end), 4, true));
+}
+
+// ---- read_db3 and read_rosbag2 ----
+
+/// `messages` as a `.db3` of `options`, its bytes.
+fn db3_bytes(messages: &[Message], options: &testkit::db3::Options) -> Vec<u8> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("seed.db3");
+    testkit::db3::write(&path, messages, options).expect("db3 seed");
+    std::fs::read(&path).expect("db3 seed")
+}
+
+fn db3_seeds(dir: &Path) {
+    use testkit::db3::{Compression, Layout, Options};
+    let cdr = drive::<Cdr>();
+    write_file(dir, "seed-humble.db3", &db3_bytes(&cdr[..40], &Options::default()));
+    let jazzy = Options { layout: Layout::Jazzy, compression: Compression::Message, timestamp_index: false };
+    write_file(dir, "seed-jazzy-compressed-messages.db3", &db3_bytes(&cdr[..40], &jazzy));
+    // Timestamps are SQLite integers: i64.
+    write_file(
+        dir,
+        "seed-times-near-max.db3",
+        &db3_bytes(&near_end::<Cdr>(i64::MAX as u64 - 50_000_000), &Options::default()),
+    );
+}
+
+/// A `read_rosbag2` input: `yaml`'s length (u16), `yaml`, then the storage file.
+fn rosbag2_input(yaml: &str, storage: &[u8]) -> Vec<u8> {
+    let len = u16::try_from(yaml.len()).expect("a short metadata.yaml");
+    [&len.to_le_bytes()[..], yaml.as_bytes(), storage].concat()
+}
+
+fn metadata(storage: &str, files: &[&str]) -> String {
+    let mut yaml = format!(
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: {storage}\n  relative_file_paths:\n"
+    );
+    for f in files {
+        yaml += &format!("    - {f}\n");
+    }
+    yaml
+}
+
+fn rosbag2_seeds(dir: &Path) {
+    let cdr = drive::<Cdr>();
+    let mcap = mcap_seed::<Cdr>(&cdr[..40], Some(mcap::Compression::Zstd), true);
+    let db3 = db3_bytes(&cdr[..40], &testkit::db3::Options::default());
+    write_file(dir, "seed-mcap", &rosbag2_input(&metadata("mcap", &["bag_0.mcap"]), &mcap));
+    write_file(dir, "seed-sqlite3", &rosbag2_input(&metadata("sqlite3", &["bag_0.db3"]), &db3));
+    write_file(
+        dir,
+        "seed-listed-twice",
+        &rosbag2_input(&metadata("mcap", &["bag_0.mcap", "./bag_0.mcap"]), &mcap),
+    );
+    write_file(
+        dir,
+        "seed-no-metadata-list",
+        &rosbag2_input("rosbag2_bagfile_information:\n  version: 5\n", &mcap),
+    );
+    write_file(dir, "regression-outside", &rosbag2_input(&metadata("mcap", &["../outside.mcap"]), &mcap));
+    write_file(
+        dir,
+        "regression-outside-through-dir",
+        &rosbag2_input(&metadata("mcap", &["bag_0.mcap", "../bag/../outside.mcap"]), &mcap),
+    );
+}
+
+// ---- load_profile and read_faults ----
+
+fn profile_seeds(dir: &Path) {
+    for (name, text) in robot_vitals::profile::BUILT_IN {
+        write_file(dir, &format!("seed-{name}.yaml"), text.as_bytes());
+    }
+    let mut p = robot_vitals::profile::Profile::built_in("husky").expect("husky");
+    p.robot.name = "escapes \\ \" \u{7f} \u{85} \u{2028} \u{feff}".into();
+    p.topics.imu = Some("/imu\u{7f}".into());
+    let header = ["from a bag named drive\nrobot:\n  name: injected.mcap".to_owned()];
+    write_file(dir, "seed-escapes.yaml", p.to_yaml(&header).as_bytes());
+    let slow = robot_vitals::profile::BUILT_IN[0].1.replacen("rate_hz: 1.0", "rate_hz: 1.0e-300", 1);
+    write_file(dir, "regression-rate-1e-300.yaml", slow.as_bytes());
+}
+
+fn fault_seeds(dir: &Path) {
+    write_file(dir, "seed-list.yaml", b"[[7, 14], [30, 35.5]]\n");
+    write_file(dir, "seed-map.yaml", b"windows:\n  - [0, 2.5]\n  - [10, 10]\n");
+    write_file(dir, "seed-bad.yaml", b"[[14, 7], [.nan, 1], [1]]\n");
 }
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("seeds");
-    for (target, write) in
-        [("decode_messages", message_seeds as fn(&Path)), ("read_mcap", mcap_seeds), ("read_bag", bag_seeds)]
-    {
+    for (target, write) in [
+        ("decode_messages", message_seeds as fn(&Path)),
+        ("read_mcap", mcap_seeds),
+        ("read_mcap", mcap_near_max_seed),
+        ("read_bag", bag_seeds),
+        ("read_db3", db3_seeds),
+        ("read_rosbag2", rosbag2_seeds),
+        ("load_profile", profile_seeds),
+        ("read_faults", fault_seeds),
+    ] {
         let dir = root.join(target);
         std::fs::create_dir_all(&dir).expect("seed dir");
         write(&dir);
@@ -172,7 +292,7 @@ fn main() {
     // Each container seed written here must read, and the husky analysis find its inputs (the
     // committed `regression-*` inputs beside them are damaged on purpose).
     let husky = robot_vitals::profile::Profile::built_in("husky").expect("husky");
-    for target in ["read_mcap", "read_bag"] {
+    for target in ["read_mcap", "read_bag", "read_db3"] {
         let mut paths: Vec<PathBuf> = std::fs::read_dir(root.join(target))
             .expect("seeds")
             .map(|e| e.expect("entry").path())

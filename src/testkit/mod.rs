@@ -4,7 +4,9 @@
 //! every chunk compression and with or without its index; [`db3`]: a rosbag2 SQLite file, or a
 //! rosbag2 directory of them, split or compressed). Every writer takes the same
 //! [`Message`], so one drive can be written in every container and spelling the readers take.
-//! [`ticks`] makes sampled inputs directly, for the tests that need hours of them.
+//! [`ticks`] makes sampled inputs directly, for the tests that need hours of them. [`fuzz`]
+//! holds what each fuzz target runs on its input, so that `cargo test` replays the seeds
+//! through the same code.
 //!
 //! Compiled for this crate's own unit tests and, with the `testkit` feature, for the
 //! integration tests (through the self dev-dependency in Cargo.toml) and the fuzz crate. Not
@@ -14,6 +16,7 @@
 
 pub mod bag;
 pub mod db3;
+pub mod fuzz;
 pub mod mcap;
 pub mod messages;
 pub mod ticks;
