@@ -117,7 +117,11 @@ pub fn write_atomic(
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Overlap {
     /// The output is an input (by identity).
-    #[error("{}: is the input {}; refused, so that the input is not destroyed", output.display(), input.display())]
+    #[error(
+        "{}: is the input {}; refused, so that the input is not destroyed",
+        output.display(),
+        input.display()
+    )]
     IsAnInput {
         /// The output as given.
         output: PathBuf,
@@ -125,7 +129,11 @@ pub enum Overlap {
         input: PathBuf,
     },
     /// The output lies inside an input directory (a rosbag2 directory, a batch's directory).
-    #[error("{}: lies inside the input {}; write it elsewhere, so that the input is not changed", output.display(), input.display())]
+    #[error(
+        "{}: lies inside the input {}; write it elsewhere, so that the input is not changed",
+        output.display(),
+        input.display()
+    )]
     InsideAnInput {
         /// The output as given.
         output: PathBuf,

@@ -219,16 +219,25 @@ fn forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once() {
     assert!(peak < 300 * MIB, "{peak} bytes of heap");
 }
 
-/// The chunks of the MCAP case: the 256 MiB in an optimised build; 64 MiB in a debug
-/// build, whose unoptimised decompressor and allocator take some 25 s of CPU for the 4 GiB
-/// (sixteen such chunks held at once are still 1 GiB, so the bound shows as well).
-const LARGE_CHUNK: usize = if cfg!(debug_assertions) { 64 * MIB } else { 256 * MIB };
+#[test]
+fn bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning() {
+    let _one = serial();
+    let dir = tempfile::tempdir().unwrap();
+    // Three chunks of 200 MiB of wanted messages, each overlapping the next in time: merged in
+    // order, they would all be held at once.
+    let bag = cases::bag_overlapping_chunks(dir.path(), 3, 200 * MIB);
+    let r = analyze(&bag);
+    assert_bounded("overlapping chunks", &r, 0, &["skipped the chunk at byte", "do not fit beside"]);
+    let (messages, peak) = read_on_16_threads(&bag);
+    assert!((11..33).contains(&messages), "{messages}: the first chunk's, not every chunk's");
+    assert!(peak < 256 * MIB, "{peak} bytes of heap");
+}
 
 #[test]
 fn sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores() {
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
-    let path = cases::mcap_large_chunks(dir.path(), 16, LARGE_CHUNK);
+    let path = cases::mcap_large_chunks(dir.path(), 16, 256 * MIB);
     assert!(std::fs::metadata(&path).unwrap().len() < 200_000, "small on disk");
     let r = analyze(&path);
     assert_bounded("16 chunks of 256 MiB", &r, 0, &["16 ticks"]);
@@ -344,14 +353,21 @@ fn a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind() {
     assert_eq!(rec.info().topics[0].message_count, Some(1000));
     let one = std::fs::metadata(bag.join("listed_0.db3.zstd")).unwrap().len();
     assert_eq!(rec.info().size_bytes, one);
-    // While the recording is open, its copy has no name in the temporary directory.
-    let temp = std::env::temp_dir();
-    let copies = std::fs::read_dir(&temp)
-        .unwrap()
-        .filter_map(Result::ok)
-        .filter(|e| e.file_name().to_string_lossy().starts_with("robot-vitals-"))
-        .count();
-    assert_eq!(copies, 0, "a named copy in {}", temp.display());
+    // While the recording is open, it holds one copy, open and already without a name: what this
+    // process has open under a `robot-vitals-` name is one file, deleted.
+    #[cfg(target_os = "linux")]
+    {
+        let copies: Vec<String> = std::fs::read_dir("/proc/self/fd")
+            .unwrap()
+            .filter_map(|e| std::fs::read_link(e.ok()?.path()).ok())
+            .map(|t| t.to_string_lossy().into_owned())
+            .filter(|t| t.contains("robot-vitals-"))
+            .collect();
+        assert!(!copies.is_empty(), "no copy open");
+        assert!(copies.iter().all(|t| t.ends_with(" (deleted)")), "{copies:?}");
+        let distinct: std::collections::BTreeSet<&String> = copies.iter().collect();
+        assert_eq!(distinct.len(), 1, "one copy, not one per listing: {copies:?}");
+    }
     drop(rec);
 }
 
@@ -418,6 +434,7 @@ fn write_the_cases() {
     let Some(dir) = std::env::var_os("ROBOT_VITALS_HOSTILE_DIR").map(PathBuf::from) else { return };
     std::fs::create_dir_all(&dir).unwrap();
     cases::bag_repeated_chunk_infos(&dir, 256 * MIB, 40);
+    cases::bag_overlapping_chunks(&dir, 3, 200 * MIB);
     cases::mcap_large_chunks(&dir, 16, 256 * MIB);
     cases::mcap_repeated_chunk(&dir, 10 * MIB, 20_000);
     cases::mcap_many_channels(&dir, u16::MAX);

@@ -80,26 +80,23 @@ pub(crate) fn decompress(codec: Codec, data: &[u8], claimed: u64) -> (Vec<u8>, O
 /// never past `limit`: `read_to_end` reserves past a full buffer before it knows the data has
 /// ended, so a chunk of 256 MiB ended in a buffer of 512 MiB.
 fn read_up_to(mut r: impl Read, out: &mut Vec<u8>, limit: usize) -> io::Result<()> {
-    let mut filled = out.len();
-    loop {
-        if filled == out.len() {
-            if filled >= limit {
-                return Ok(());
-            }
-            let grow = out.capacity().max(filled).max(64 * 1024).min(limit - filled);
-            out.reserve_exact(grow);
-            out.resize(filled + grow, 0);
-        }
-        match r.read(&mut out[filled..]) {
+    // Read through a small buffer rather than into zeroed spare capacity: the zeroing would be a
+    // second pass over the output.
+    let mut buf = vec![0u8; 64 * 1024];
+    while out.len() < limit {
+        let want = buf.len().min(limit - out.len());
+        match r.read(&mut buf[..want]) {
             Ok(0) => break,
-            Ok(n) => filled += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => {
-                out.truncate(filled);
-                return Err(e);
+            Ok(n) => {
+                if out.capacity() - out.len() < n {
+                    let grow = out.capacity().max(64 * 1024).min(limit - out.len()).max(n);
+                    out.reserve_exact(grow);
+                }
+                out.extend_from_slice(&buf[..n]);
             }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
         }
     }
-    out.truncate(filled);
     Ok(())
 }

@@ -8,7 +8,7 @@
 //!   hold up a read. SQLite opens `.db3` files itself, so they pass through [`open_regular`]
 //!   first.
 //! - A `metadata.yaml` names its storage files relative to its own directory. [`inside`]
-//!   refuses a name that is absolute or climbs out with `..`, and one that resolves (through a
+//!   refuses a name that is absolute or goes through `..`, and one that resolves (through a
 //!   symbolic link) to a file outside the directory: a bag cannot make the tool read a file it
 //!   does not hold. A file listed twice, under any spelling, is read once ([`FileId`]).
 //! - Walks ([`super::find_recordings`], a directory's storage files) look at each entry's own
@@ -100,7 +100,7 @@ pub(crate) fn open_regular(path: &Path) -> Result<File, RecordingError> {
 }
 
 /// The file `listed` (a `metadata.yaml` entry) inside the rosbag2 directory `dir`, refused when
-/// it is absolute, climbs out with `..`, or resolves outside `dir` (see the module doc). A name
+/// it is absolute, goes through `..`, or resolves outside `dir` (see the module doc). A name
 /// that is not there is given back joined, for the reader to report as missing.
 pub(crate) fn inside(dir: &Path, listed: &str) -> Result<PathBuf, RecordingError> {
     let refuse = |why: &str| RecordingError::NotARecording {
@@ -115,7 +115,7 @@ pub(crate) fn inside(dir: &Path, listed: &str) -> Result<PathBuf, RecordingError
         return Err(refuse("an empty name"));
     }
     if name.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
-        return Err(refuse(if name.has_root() { "an absolute path" } else { "a path out of it" }));
+        return Err(refuse(if name.has_root() { "an absolute path" } else { "a path through `..`" }));
     }
     let joined = dir.join(name);
     if let (Ok(file), Ok(root)) = (std::fs::canonicalize(&joined), std::fs::canonicalize(dir))
@@ -172,8 +172,8 @@ mod tests {
         // Not there: given back for the reader to say so.
         assert_eq!(inside(&bag, "b.mcap").unwrap(), bag.join("b.mcap"));
         for (name, why) in [
-            ("../secret.mcap", "out of it"),
-            ("sub/../../secret.mcap", "out of it"),
+            ("../secret.mcap", "through `..`"),
+            ("sub/../../secret.mcap", "through `..`"),
             ("/etc/passwd", "absolute"),
             ("", "empty"),
         ] {

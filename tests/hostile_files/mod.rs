@@ -339,10 +339,19 @@ fn lz4_zeros(prefix: &[u8], total: usize) -> Vec<u8> {
     out
 }
 
-/// A closed bag whose index holds `infos` chunk infos for its one lz4 chunk of `size` bytes
-/// decompressed: 20 s of odometry (connection 0) and a filler message on `/camera` (connection
-/// 1). 40 infos for a 256 MiB chunk take 1.1 MB.
-pub fn bag_repeated_chunk_infos(dir: &Path, size: usize, infos: usize) -> PathBuf {
+/// One lz4 chunk of a bag written by [`bag_lz4`]: odometry messages (connection 0) at
+/// `odom_ns`, then a filler message on connection `filler_conn` (1 is `/camera`, 0 the odometry
+/// itself) at the first of those times whose payload brings the chunk to `size` bytes
+/// decompressed; `infos` chunk infos name it in the index.
+pub struct BagChunk {
+    pub size: usize,
+    pub odom_ns: Vec<u64>,
+    pub filler_conn: u32,
+    pub infos: usize,
+}
+
+/// A closed bag of lz4 `chunks` (see [`BagChunk`]), named `name`.
+pub fn bag_lz4(dir: &Path, name: &str, chunks: &[BagChunk]) -> PathBuf {
     let connections = [
         Connection::new(0, ODOM, "nav_msgs/Odometry", Schema::Placeholder("")),
         Connection::new(1, "/camera", "sensor_msgs/Image", Schema::Placeholder("")),
@@ -366,32 +375,52 @@ pub fn bag_repeated_chunk_infos(dir: &Path, size: usize, infos: usize) -> PathBu
             data,
         )
     };
-    let mut inner: Vec<u8> = connections.iter().flat_map(connection_record).collect();
-    let odom: Vec<Message> = (0..20).map(|i| odom_ros1(T0_NS + i * 1_000_000_000, 0.5 * i as f64)).collect();
-    for m in &odom {
-        inner.extend(message(0, m.t_ns, &m.data));
-    }
-    // The filler: a camera message whose payload runs to the chunk's end, all but its header
-    // given to the compressor as zeros.
-    let header_len = message(1, T0_NS, &[]).len();
-    let payload = size - inner.len() - header_len;
-    let mut filler = message(1, T0_NS, &[]);
-    let data_len_at = filler.len() - 4;
-    filler[data_len_at..].copy_from_slice(&(payload as u32).to_le_bytes());
-    inner.extend(filler);
-    let compressed = lz4_zeros(&inner, size);
-
     let start = (bag_kit::MAGIC.len() + 4096) as u64;
-    let chunk = bag_kit::record(
-        &[("op", &op(0x05)), ("compression", b"lz4"), ("size", &(size as u32).to_le_bytes())],
-        &compressed,
-    );
-    let index_pos = start + chunk.len() as u64;
+    let mut body = Vec::new();
+    let mut infos = Vec::new();
+    for (k, c) in chunks.iter().enumerate() {
+        let mut inner: Vec<u8> =
+            if k == 0 { connections.iter().flat_map(connection_record).collect() } else { Vec::new() };
+        for (i, &t) in c.odom_ns.iter().enumerate() {
+            inner.extend(message(0, t, &odom_ros1(t, 0.5 * i as f64).data));
+        }
+        // The filler's payload runs to the chunk's end, given to the compressor as zeros.
+        let first = c.odom_ns.first().copied().unwrap_or(T0_NS);
+        let mut filler = message(c.filler_conn, first, &[]);
+        let payload = c.size - inner.len() - filler.len();
+        let data_len_at = filler.len() - 4;
+        filler[data_len_at..].copy_from_slice(&(payload as u32).to_le_bytes());
+        inner.extend(filler);
+        let pos = start + body.len() as u64;
+        body.extend(bag_kit::record(
+            &[("op", &op(0x05)), ("compression", b"lz4"), ("size", &(c.size as u32).to_le_bytes())],
+            &lz4_zeros(&inner, c.size),
+        ));
+        let end = c.odom_ns.iter().copied().max().unwrap_or(first);
+        let odom = c.odom_ns.len() as u32 + u32::from(c.filler_conn == 0);
+        let mut counts = [0u32.to_le_bytes(), odom.to_le_bytes()].concat();
+        if c.filler_conn == 1 {
+            counts.extend([1u32.to_le_bytes(), 1u32.to_le_bytes()].concat());
+        }
+        let info = bag_kit::record(
+            &[
+                ("op", &op(0x06)),
+                ("ver", &1u32.to_le_bytes()),
+                ("chunk_pos", &pos.to_le_bytes()),
+                ("start_time", &bag_kit::time(first)),
+                ("end_time", &bag_kit::time(end)),
+                ("count", &((counts.len() / 8) as u32).to_le_bytes()),
+            ],
+            &counts,
+        );
+        infos.extend(std::iter::repeat_n(info, c.infos));
+    }
+    let index_pos = start + body.len() as u64;
     let header = bag_kit::fields(&[
         ("op", &op(0x03)),
         ("index_pos", &index_pos.to_le_bytes()),
         ("conn_count", &2u32.to_le_bytes()),
-        ("chunk_count", &(infos as u32).to_le_bytes()),
+        ("chunk_count", &(infos.len() as u32).to_le_bytes()),
     ]);
     let mut out = bag_kit::MAGIC.to_vec();
     let pad = vec![b' '; 4096 - header.len() - 8];
@@ -399,27 +428,37 @@ pub fn bag_repeated_chunk_infos(dir: &Path, size: usize, infos: usize) -> PathBu
     out.extend_from_slice(&header);
     out.extend_from_slice(&(pad.len() as u32).to_le_bytes());
     out.extend_from_slice(&pad);
-    out.extend(chunk);
+    out.extend(body);
     for c in &connections {
         out.extend(connection_record(c));
     }
-    let counts =
-        [&0u32.to_le_bytes()[..], &20u32.to_le_bytes(), &1u32.to_le_bytes(), &1u32.to_le_bytes()].concat();
-    let info = bag_kit::record(
-        &[
-            ("op", &op(0x06)),
-            ("ver", &1u32.to_le_bytes()),
-            ("chunk_pos", &start.to_le_bytes()),
-            ("start_time", &bag_kit::time(T0_NS)),
-            ("end_time", &bag_kit::time(T0_NS + 19_000_000_000)),
-            ("count", &2u32.to_le_bytes()),
-        ],
-        &counts,
-    );
-    for _ in 0..infos {
-        out.extend_from_slice(&info);
+    for info in infos {
+        out.extend(info);
     }
-    write(dir.join("repeated_chunk_infos.bag"), &out)
+    write(dir.join(name), &out)
+}
+
+/// A closed bag whose index holds `infos` chunk infos for its one lz4 chunk of `size` bytes
+/// decompressed: 20 s of odometry and a filler message on `/camera`. 40 infos for a 256 MiB
+/// chunk take 1.1 MB.
+pub fn bag_repeated_chunk_infos(dir: &Path, size: usize, infos: usize) -> PathBuf {
+    let odom_ns = (0..20).map(|i| T0_NS + i * 1_000_000_000).collect();
+    bag_lz4(dir, "repeated_chunk_infos.bag", &[BagChunk { size, odom_ns, filler_conn: 1, infos }])
+}
+
+/// A closed bag of `chunks` lz4 chunks of `size` bytes each, whose times overlap (each starts
+/// 5 s after the one before and lasts 10 s), each filled with an odometry message of its size:
+/// more than the read may hold at once.
+pub fn bag_overlapping_chunks(dir: &Path, chunks: usize, size: usize) -> PathBuf {
+    let list: Vec<BagChunk> = (0..chunks as u64)
+        .map(|k| BagChunk {
+            size,
+            odom_ns: (0..10).map(|i| T0_NS + (5 * k + i) * 1_000_000_000).collect(),
+            filler_conn: 0,
+            infos: 1,
+        })
+        .collect();
+    bag_lz4(dir, "overlapping_chunks.bag", &list)
 }
 
 /// A closed bag of `connections` connections, connection 0 the odometry with 20 s of messages.

@@ -5,9 +5,11 @@
 //! read, the rest are decompressed in parallel batches and their messages delivered in log-time
 //! order. The index is checked at open: each chunk is listed once (an entry repeating an offset
 //! is dropped), inside the file, and overlapping no other; a batch holds no more decompressed
-//! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see [`super::budget`]). A file without a usable summary (unindexed, or truncated before its footer) is read
-//! front to back, and its topics are learnt by a first pass at open. The record layer under both
-//! (summary, records, chunks) is in [`hardening`], which says why it is not the `mcap` crate's.
+//! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
+//! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
+//! footer) is read front to back, and its topics are learnt by a first pass at open. The record
+//! layer under both (summary, records, chunks) is in [`hardening`], which says why it is not the
+//! `mcap` crate's.
 
 mod hardening;
 
@@ -166,7 +168,7 @@ impl McapRecording {
 }
 
 /// The key of a topic's schema: its name without leading slashes, as [`same_topic`] compares.
-pub(super) fn schema_key(topic: &str) -> &str {
+fn schema_key(topic: &str) -> &str {
     topic.trim_start_matches('/')
 }
 
