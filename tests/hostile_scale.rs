@@ -141,6 +141,7 @@ fn run(args: &[&std::ffi::OsStr], env: &[(&str, &Path)]) -> Run {
         cmd.env(k, v);
     }
     let started = Instant::now();
+    #[allow(clippy::zombie_processes, reason = "reaped by the wait4 below, which gives its rusage")]
     let mut child = cmd.spawn().expect("spawn the binary");
     let pipe = |mut r: Box<dyn std::io::Read + Send>| {
         std::thread::spawn(move || {
