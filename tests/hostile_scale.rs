@@ -448,4 +448,6 @@ fn write_the_cases() {
     cases::mcap_times_near_max(&dir);
     cases::profile_rate(&dir);
     cases::rosbag2_listing(&dir, "up", "../../x.mcap");
+    cases::rosbag2_listing(&dir, "bag", "bag_0.mcap");
+    cases::mcap_named(&dir, "drive\nrobot:\n  name: injected\n.mcap", "/odom\x7f");
 }

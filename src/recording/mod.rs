@@ -4,7 +4,8 @@
 //! Every format is read through [`Recording`]: [`Recording::info`] says what the recording holds
 //! (topics, types, counts, time range) without reading its messages, and [`Recording::read`]
 //! streams the messages of the topics asked for, in log-time order, to a sink. Nothing is
-//! buffered beyond one chunk per file, so a recording of any length reads in bounded memory.
+//! held beyond the read budget ([`budget`]), so a recording of any length, or any shape, reads
+//! in bounded memory.
 //! [`open`] picks the format from the path.
 //!
 //! Damage is reported, not fatal, once something has been read: a truncated tail or a corrupt
