@@ -37,7 +37,9 @@
 //!   MCAP file, on the MCAP writer the simulator uses too; [`inspect`] lists a recording's topics
 //!   and what a profile can compute from them; [`ceiling`] says which vitals' P cannot reach
 //!   the alarm with the recording's sensors under the profile's constants (a 360-beam laser
-//!   under the Husky's laser constants), for `inspect`, `analyze` and the tuning panel.
+//!   under the Husky's laser constants), for `inspect`, `analyze` and the tuning panel. Every
+//!   file written goes through [`output`]: under a temporary name, renamed when whole, and
+//!   refused before the read when it is, or lies inside, an input.
 //! - [`batch`] scores a whole experiment (one row per recording, Spearman's ρ of health and
 //!   T_comp, a plot), or one shard of it as Parquet for a cluster engine (`batch::shard`,
 //!   `batch::parquet`) and the shards reduced back to the same figures (`batch::reduce`);
@@ -83,6 +85,7 @@ pub mod inspect;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod mapping;
+pub mod output;
 pub mod profile;
 pub mod recording;
 pub mod report;

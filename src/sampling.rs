@@ -208,9 +208,17 @@ struct Sampler<'p> {
 }
 
 impl Sampler<'_> {
+    /// The log time of the next tick, once the grid has started and while it fits in 64 bits.
+    ///
+    /// Checked, where it wrapped: near `u64::MAX` (a corrupt log time) or with a Δ of years, the
+    /// sum came round to a small time, below every message, and the grid filled to
+    /// [`MAX_TICKS`] from seconds of data (a panic in debug builds). A tick past `u64::MAX` ns is
+    /// after every message there can be, so `None` ends the grid: no tick is missing, and none
+    /// is made up.
     fn next_tick_ns(&self, ticks: &Ticks) -> Option<u64> {
         let start = self.start_ns?;
-        Some(start + (ticks.len() as f64 * self.dt_ns).round() as u64)
+        // The offset, a float cast, saturates; the sum is what could wrap.
+        start.checked_add((ticks.len() as f64 * self.dt_ns).round() as u64)
     }
 
     /// Emits every tick strictly before `t_ns`: all messages at or before those ticks are in.

@@ -67,13 +67,36 @@ impl Codec {
 pub(crate) fn decompress(codec: Codec, data: &[u8], claimed: u64) -> (Vec<u8>, Option<io::Error>) {
     debug_assert!(claimed <= MAX_RECORD_BYTES as u64);
     let mut out = Vec::with_capacity(claimed.min(data.len() as u64 * 8 + 4096) as usize);
-    let limit = claimed.saturating_add(1);
+    let limit = claimed.saturating_add(1) as usize;
     let result = match codec {
-        Codec::Bz2 => bzip2::read::BzDecoder::new(data).take(limit).read_to_end(&mut out),
-        Codec::Lz4 => lz4::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out)),
-        Codec::Zstd => {
-            zstd::stream::read::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out))
-        }
+        Codec::Bz2 => read_up_to(bzip2::read::BzDecoder::new(data), &mut out, limit),
+        Codec::Lz4 => lz4::Decoder::new(data).and_then(|d| read_up_to(d, &mut out, limit)),
+        Codec::Zstd => zstd::stream::read::Decoder::new(data).and_then(|d| read_up_to(d, &mut out, limit)),
     };
     (out, result.err())
+}
+
+/// Reads `r` to its end into `out`, at most `limit` bytes. The buffer doubles as data comes but
+/// never past `limit`: `read_to_end` reserves past a full buffer before it knows the data has
+/// ended, so a chunk of 256 MiB ended in a buffer of 512 MiB.
+fn read_up_to(mut r: impl Read, out: &mut Vec<u8>, limit: usize) -> io::Result<()> {
+    // Read through a small buffer rather than into zeroed spare capacity: the zeroing would be a
+    // second pass over the output.
+    let mut buf = vec![0u8; 64 * 1024];
+    while out.len() < limit {
+        let want = buf.len().min(limit - out.len());
+        match r.read(&mut buf[..want]) {
+            Ok(0) => break,
+            Ok(n) => {
+                if out.capacity() - out.len() < n {
+                    let grow = out.capacity().max(64 * 1024).min(limit - out.len()).max(n);
+                    out.reserve_exact(grow);
+                }
+                out.extend_from_slice(&buf[..n]);
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
 }
