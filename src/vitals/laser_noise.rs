@@ -26,7 +26,7 @@ const PARAMS: &[ParamSpec] = &[
         unit: "px",
         help: "the scan is drawn into a square image of this side, the robot at its centre (§III-E)",
         min: 3.0,
-        max: 10000.0,
+        max: MAX_IMAGE_SIZE_PX as f64,
     },
     ParamSpec {
         key: "px_per_m",
@@ -60,30 +60,31 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
-/// The pixels a scan lights, as `row · size + col`, sorted and unique.
-fn lit_pixels(scan: &Scan, size: usize, px_per_m: f64) -> Vec<u32> {
+/// Largest image side the Cartesian estimator draws, pixels: the bound of `image_size_px`. It
+/// bounds the estimator's memory whatever the profile and the scan: one bit a pixel (12.5 MB at
+/// this side) and one `u32` a lit pixel (at most one a beam).
+pub const MAX_IMAGE_SIZE_PX: usize = 10_000;
+
+/// The pixel, `row · size + col`, that beam `i`'s return lights, when it is valid (finite and in
+/// [range_min, range_max]) and falls inside the image.
+fn lit_pixel(scan: &Scan, i: usize, r: f32, size: usize, px_per_m: f64) -> Option<u32> {
     let centre = size as f64 / 2.0;
     let limit = size as f64;
     let (rmin, rmax) = (scan.range_min as f64, scan.range_max as f64);
-    let mut lit: Vec<u32> = scan
-        .ranges
-        .iter()
-        .enumerate()
-        .filter_map(|(i, &r)| {
-            let r = r as f64;
-            if !r.is_finite() || r < rmin || r > rmax {
-                return None;
-            }
-            let theta = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
-            let x = centre - px_per_m * r * theta.sin();
-            let y = centre - px_per_m * r * theta.cos();
-            (x > 0.0 && x < limit && y > 0.0 && y < limit)
-                .then(|| (y.floor() as usize * size + x.floor() as usize) as u32)
-        })
-        .collect();
-    lit.sort_unstable();
-    lit.dedup();
-    lit
+    let r = r as f64;
+    if !r.is_finite() || r < rmin || r > rmax {
+        return None;
+    }
+    let theta = scan.angle_min as f64 + i as f64 * scan.angle_increment as f64;
+    let x = centre - px_per_m * r * theta.sin();
+    let y = centre - px_per_m * r * theta.cos();
+    (x > 0.0 && x < limit && y > 0.0 && y < limit)
+        .then(|| (y.floor() as usize * size + x.floor() as usize) as u32)
+}
+
+/// The pixels a scan lights, in beam order; a pixel two beams light comes twice.
+fn lit_pixels(scan: &Scan, size: usize, px_per_m: f64) -> impl Iterator<Item = u32> + '_ {
+    scan.ranges.iter().enumerate().filter_map(move |(i, &r)| lit_pixel(scan, i, r, size, px_per_m))
 }
 
 fn normaliser(size: usize) -> f64 {
@@ -91,43 +92,145 @@ fn normaliser(size: usize) -> f64 {
     (std::f64::consts::PI / 2.0).sqrt() / (6.0 * inner * inner)
 }
 
-/// Immerkær's σ of `scan` drawn into a `size`×`size` image at `px_per_m`:
-/// σ = √(π/2) / (6·(W−2)·(H−2)) · Σ |I ∗ N| over the full convolution.
-///
-/// Equal to [`noise_sigma_dense`], but it touches only the output pixels next to a lit pixel (at
-/// most nine per beam) instead of the whole image: the image is zero elsewhere, and so is the
-/// convolution.
-pub fn noise_sigma(scan: &Scan, size: usize, px_per_m: f64) -> f64 {
-    let lit = lit_pixels(scan, size, px_per_m);
-    let out_w = size + 2;
-    // Each lit pixel adds N·255 to the 3×3 block of the full output below-right of it; sort the
-    // contributions by output pixel and sum each run.
-    let mut contributions: Vec<(u32, i64)> = Vec::with_capacity(lit.len() * 9);
-    for &p in &lit {
-        let (row, col) = (p as usize / size, p as usize % size);
-        for (a, mask_row) in MASK.iter().enumerate() {
-            for (b, &m) in mask_row.iter().enumerate() {
-                contributions.push((((row + a) * out_w + col + b) as u32, m as i64 * LIT));
+/// Σ (N ∗ row) over a row of the mask for the 3-bit pattern of lit pixels it covers (bit k: the
+/// k-th column): the outer rows of [`MASK`] and its middle row. The mask is symmetric, so the
+/// order of the columns does not matter.
+const OUTER_ROW: [i64; 8] = row_sums([1, -2, 1]);
+const MIDDLE_ROW: [i64; 8] = row_sums([-2, 4, -2]);
+
+const fn row_sums(w: [i64; 3]) -> [i64; 8] {
+    let mut out = [0; 8];
+    let mut pattern = 0;
+    while pattern < 8 {
+        let mut k = 0;
+        while k < 3 {
+            if pattern & (1 << k) != 0 {
+                out[pattern] += w[k];
+            }
+            k += 1;
+        }
+        pattern += 1;
+    }
+    out
+}
+
+/// One scan drawn into the Cartesian image: a bitmap of its lit pixels and the list of them.
+/// Kept per thread and cleared through the list, so that a scan costs O(beams), not O(pixels),
+/// and no memory is allocated per scan once the buffers have grown.
+#[derive(Default)]
+struct LitImage {
+    size: usize,
+    bits: Vec<u64>,
+    lit: Vec<u32>,
+}
+
+/// What the list keeps between scans, entries: a hostile scan's list is not kept for the rest
+/// of the thread's life.
+const KEPT_LIT_CAPACITY: usize = 1 << 16;
+
+impl LitImage {
+    /// Draws `scan` into a `size`×`size` image (`size` ≤ [`MAX_IMAGE_SIZE_PX`]), each lit
+    /// pixel once.
+    fn draw(&mut self, scan: &Scan, size: usize, px_per_m: f64) {
+        // The last scan's bits are cleared here rather than after it, so that the bitmap is
+        // clean even if that scan's pass was unwound half way.
+        if self.size == size {
+            for &p in &self.lit {
+                self.bits[p as usize / 64] &= !(1 << (p % 64));
+            }
+        } else {
+            self.bits = vec![0; (size * size).div_ceil(64)];
+            self.size = size;
+        }
+        self.lit.clear();
+        self.lit.shrink_to(KEPT_LIT_CAPACITY);
+        for p in lit_pixels(scan, size, px_per_m) {
+            let (word, bit) = (p as usize / 64, 1u64 << (p % 64));
+            if self.bits[word] & bit == 0 {
+                self.lit.push(p);
+                self.bits[word] |= bit;
             }
         }
     }
-    contributions.sort_unstable_by_key(|c| c.0);
-    let mut total: i64 = 0;
-    let mut i = 0;
-    while i < contributions.len() {
-        let (id, mut sum) = contributions[i];
-        i += 1;
-        while i < contributions.len() && contributions[i].0 == id {
-            sum += contributions[i].1;
-            i += 1;
+
+    /// The lit pixels of columns `col − 2 ..= col + 2` of `row`, bit j for column `col − 2 + j`;
+    /// 0 outside the image. One or two words of the bitmap, not five lookups.
+    fn row_of_five(&self, row: isize, col: isize) -> usize {
+        let size = self.size as isize;
+        if row < 0 || row >= size {
+            return 0;
         }
-        total += sum.abs();
+        // Column col − 2's index; below 0 only in the first row's first two columns.
+        let first = row * size + col - 2;
+        let bits = if first >= 0 {
+            let (word, shift) = ((first / 64) as usize, (first % 64) as u32);
+            let low = self.bits[word] >> shift;
+            let high = if shift > 59 { self.bits.get(word + 1).map_or(0, |w| w << (64 - shift)) } else { 0 };
+            low | high
+        } else {
+            self.bits[0] << -first
+        };
+        // The bits of columns before 0 or from `size` on are pixels of the rows beside it.
+        let from = (2 - col).clamp(0, 5);
+        let to = (size - col + 2).clamp(0, 5);
+        (bits as usize) & ((1 << to) - 1) & !((1 << from) - 1)
     }
-    normaliser(size) * total as f64
+
+    /// Σ |I ∗ N| over the full convolution, in units of one lit pixel's grey level.
+    ///
+    /// Each lit pixel p = (r, c) reaches the 3×3 block of outputs (r + a, c + b), a, b ∈ 0..3; an
+    /// output is counted once, by the first lit pixel of its window in raster order, and from
+    /// the bitmap, so every output next to a lit pixel is summed exactly once and no other
+    /// output is non-zero. The sum is of integers, so its order cannot change it.
+    fn abs_convolution_sum(&self) -> i64 {
+        let size = self.size;
+        let mut total: i64 = 0;
+        for &p in &self.lit {
+            let (r, c) = ((p as usize / size) as isize, (p as usize % size) as isize);
+            // The 5×5 neighbourhood around p that the nine windows cover; bit j of row i is
+            // pixel (r − 2 + i, c − 2 + j), so p is bit 2 of row 2.
+            let near: [usize; 5] = std::array::from_fn(|i| self.row_of_five(r - 2 + i as isize, c));
+            for a in 0..3 {
+                for b in 0..3 {
+                    // The window of output (r + a, c + b): rows a..a + 3, columns b..b + 3 of
+                    // `near`, p at its row 2 − a, column 2 − b.
+                    let window = |i: usize| (near[i] >> b) & 7;
+                    let earlier_row = (a..2).any(|i| window(i) != 0);
+                    let earlier_in_row = window(2) & ((1 << (2 - b)) - 1) != 0;
+                    if earlier_row || earlier_in_row {
+                        continue;
+                    }
+                    let response =
+                        OUTER_ROW[window(a)] + MIDDLE_ROW[window(a + 1)] + OUTER_ROW[window(a + 2)];
+                    total += response.abs();
+                }
+            }
+        }
+        total
+    }
+}
+
+thread_local! {
+    static LIT_IMAGE: std::cell::RefCell<LitImage> = std::cell::RefCell::default();
+}
+
+/// Immerkær's σ of `scan` drawn into a `size`×`size` image at `px_per_m`:
+/// σ = √(π/2) / (6·(W−2)·(H−2)) · Σ |I ∗ N| over the full convolution.
+///
+/// Equal to [`noise_sigma_dense`] to the bit, but it reads only the outputs next to a lit pixel
+/// (at most nine per beam, from a bitmap of the lit pixels) instead of the whole image: the
+/// image is zero elsewhere, and so is the convolution. `size` is capped at
+/// [`MAX_IMAGE_SIZE_PX`], as the profile's `image_size_px` is.
+pub fn noise_sigma(scan: &Scan, size: usize, px_per_m: f64) -> f64 {
+    let size = size.min(MAX_IMAGE_SIZE_PX);
+    LIT_IMAGE.with_borrow_mut(|image| {
+        image.draw(scan, size, px_per_m);
+        normaliser(size) * (image.abs_convolution_sum() * LIT) as f64
+    })
 }
 
 /// The same σ by the dense full 2-D convolution over every pixel: the reference that
-/// [`noise_sigma`] is tested against.
+/// [`noise_sigma`] is tested against (it allocates the whole image).
 pub fn noise_sigma_dense(scan: &Scan, size: usize, px_per_m: f64) -> f64 {
     let mut image = vec![0i64; size * size];
     for p in lit_pixels(scan, size, px_per_m) {
@@ -173,7 +276,7 @@ impl Vital for LaserNoise {
     }
 
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
-        let size = ctx.param("image_size_px").clamp(3.0, 10_000.0) as usize;
+        let size = ctx.param("image_size_px").clamp(3.0, MAX_IMAGE_SIZE_PX as f64) as usize;
         let scale = ctx.param("px_per_m");
         let held = ticks.scan.get(from..).unwrap_or_default();
         // Each distinct scan once; ticks that hold the same scan share its σ. The ticks hold the
@@ -210,6 +313,38 @@ mod tests {
         Scan { angle_min: -2.35, angle_increment: 4.7 / n, range_min: 0.05, range_max: 20.0, ranges }
     }
 
+    /// The sparse estimator as it was before issue 25: the lit pixels sorted and deduplicated,
+    /// then nine contributions per lit pixel sorted by output pixel and summed per run. The new
+    /// form must give its value to the bit.
+    fn noise_sigma_sorted(scan: &Scan, size: usize, px_per_m: f64) -> f64 {
+        let mut lit: Vec<u32> = lit_pixels(scan, size, px_per_m).collect();
+        lit.sort_unstable();
+        lit.dedup();
+        let out_w = size + 2;
+        let mut contributions: Vec<(u32, i64)> = Vec::with_capacity(lit.len() * 9);
+        for &p in &lit {
+            let (row, col) = (p as usize / size, p as usize % size);
+            for (a, mask_row) in MASK.iter().enumerate() {
+                for (b, &m) in mask_row.iter().enumerate() {
+                    contributions.push((((row + a) * out_w + col + b) as u32, m as i64 * LIT));
+                }
+            }
+        }
+        contributions.sort_unstable_by_key(|c| c.0);
+        let mut total: i64 = 0;
+        let mut i = 0;
+        while i < contributions.len() {
+            let (id, mut sum) = contributions[i];
+            i += 1;
+            while i < contributions.len() && contributions[i].0 == id {
+                sum += contributions[i].1;
+                i += 1;
+            }
+            total += sum.abs();
+        }
+        normaliser(size) * total as f64
+    }
+
     #[test]
     fn an_empty_scan_has_no_noise() {
         assert_eq!(noise_sigma(&scan(vec![f32::INFINITY; 10]), 600, 40.0), 0.0);
@@ -224,6 +359,50 @@ mod tests {
         assert!((noise_sigma(&s, 600, 40.0) - expected).abs() < 1e-15);
     }
 
+    /// Σ |I ∗ N| in units of one lit pixel's grey, for the lit pixels `(row, col)` of a 10×10
+    /// image.
+    fn units(pixels: &[(u32, u32)]) -> i64 {
+        let mut image = LitImage { size: 10, bits: vec![0; 2], lit: Vec::new() };
+        for &(row, col) in pixels {
+            let p = row * 10 + col;
+            image.bits[p as usize / 64] |= 1 << (p % 64);
+            image.lit.push(p);
+        }
+        image.abs_convolution_sum()
+    }
+
+    #[test]
+    fn a_run_along_an_axis_costs_one_pixel_and_a_diagonal_run_each_pixel() {
+        // By hand: one pixel gives Σ|N| = 16. Three in a row give, per outer mask row, the
+        // shifted sum [1, −1, 0, −1, 1] (4) and in the middle row [−2, 2, 0, 2, −2] (8): 16 again,
+        // the interior cancels. Three on a diagonal give the rows [1, −2, 1, 0, 0],
+        // [−2, 5, −4, 1, 0], [1, −4, 6, −4, 1], [0, 1, −4, 5, −2], [0, 0, 1, −2, 1]: 48, as
+        // three isolated pixels. At the image's corner the full convolution still sees all 16.
+        assert_eq!(units(&[(4, 4)]), 16);
+        assert_eq!(units(&[(4, 4), (4, 5), (4, 6)]), 16);
+        assert_eq!(units(&[(3, 4), (4, 4), (5, 4)]), 16);
+        assert_eq!(units(&[(3, 3), (4, 4), (5, 5)]), 48);
+        assert_eq!(units(&[(2, 2), (2, 6), (7, 3)]), 48);
+        assert_eq!(units(&[(0, 0)]), 16);
+        assert_eq!(units(&[(9, 9), (0, 9)]), 32);
+    }
+
+    #[test]
+    fn a_pixel_that_many_beams_light_is_kept_once() {
+        // 200 000 beams on a 40×40 image: at most 1600 lit pixels, each kept once.
+        let ranges: Vec<f32> = (0..200_000).map(|i| 0.05 + (i % 997) as f32 * 0.0005).collect();
+        let s = Scan {
+            angle_min: -3.1,
+            angle_increment: 6.2 / 200_000.0,
+            range_min: 0.05,
+            range_max: 20.0,
+            ranges,
+        };
+        let sparse = noise_sigma(&s, 40, 40.0);
+        assert_eq!(sparse.to_bits(), noise_sigma_dense(&s, 40, 40.0).to_bits());
+        LIT_IMAGE.with_borrow(|image| assert!(image.lit.len() <= 1600, "{}", image.lit.len()));
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
         #[test]
@@ -235,14 +414,66 @@ mod tests {
             let s = scan(ranges);
             let sparse = noise_sigma(&s, size, scale);
             let dense = noise_sigma_dense(&s, size, scale);
-            prop_assert!((sparse - dense).abs() <= 1e-12 * dense.max(1.0), "{sparse} vs {dense}");
+            prop_assert_eq!(sparse.to_bits(), dense.to_bits(), "{} vs {}", sparse, dense);
         }
+
+        #[test]
+        fn the_sort_free_estimator_equals_the_sorted_one_to_the_bit(
+            ranges in proptest::collection::vec(prop_oneof![0.0f32..30.0, Just(f32::INFINITY), Just(f32::NAN), Just(-1.0f32)], 0..2000),
+            size in 0usize..400,
+            scale in 0.5f64..200.0,
+            angle_min in -4.0f32..4.0,
+            increment in -0.05f32..0.05,
+        ) {
+            let s = Scan { angle_min, angle_increment: increment, range_min: 0.05, range_max: 25.0, ranges };
+            // Twice, with another size in between: the per-thread bitmap must come back clean.
+            let first = noise_sigma(&s, size, scale);
+            let _ = noise_sigma(&s, size / 2 + 3, scale * 1.5);
+            let second = noise_sigma(&s, size, scale);
+            let sorted = noise_sigma_sorted(&s, size, scale);
+            prop_assert_eq!(first.to_bits(), sorted.to_bits(), "{} vs {}", first, sorted);
+            prop_assert_eq!(second.to_bits(), sorted.to_bits());
+        }
+
+        #[test]
+        fn any_lit_pattern_sums_as_the_dense_full_convolution(
+            size in 1usize..24,
+            seed in proptest::collection::vec(any::<bool>(), 24 * 24),
+        ) {
+            // Small, dense images: every border case of the bitmap's rows of five (first and
+            // last rows and columns, words that straddle a row's end) is hit.
+            let lit: Vec<u32> = (0..size * size).filter(|p| seed[*p]).map(|p| p as u32).collect();
+            let mut image = LitImage { size, bits: vec![0; (size * size).div_ceil(64)], lit: Vec::new() };
+            for &p in &lit {
+                image.bits[p as usize / 64] |= 1 << (p % 64);
+                image.lit.push(p);
+            }
+            let on = |r: isize, c: isize| {
+                r >= 0 && c >= 0 && (r as usize) < size && (c as usize) < size && seed[r as usize * size + c as usize]
+            };
+            let mut dense = 0i64;
+            for i in 0..size as isize + 2 {
+                for j in 0..size as isize + 2 {
+                    let mut acc = 0;
+                    for (a, row) in MASK.iter().enumerate() {
+                        for (b, &m) in row.iter().enumerate() {
+                            if on(i - a as isize, j - b as isize) {
+                                acc += m as i64;
+                            }
+                        }
+                    }
+                    dense += acc.abs();
+                }
+            }
+            prop_assert_eq!(image.abs_convolution_sum(), dense);
+        }
+
     }
 
     #[test]
     fn sparse_equals_dense_at_the_papers_image_size() {
         let ranges: Vec<f32> = (0..541).map(|i| 2.0 + ((i * 7919) % 97) as f32 / 50.0).collect();
         let s = scan(ranges);
-        assert!((noise_sigma(&s, 600, 40.0) - noise_sigma_dense(&s, 600, 40.0)).abs() < 1e-12);
+        assert_eq!(noise_sigma(&s, 600, 40.0).to_bits(), noise_sigma_dense(&s, 600, 40.0).to_bits());
     }
 }

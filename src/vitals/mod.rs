@@ -24,7 +24,7 @@ mod velocity;
 pub use curve::{Curve, gaussian, logistic};
 pub use goal_progress::GoalProgress;
 pub use jerk::Jerk;
-pub use laser_noise::{LaserNoise, noise_sigma, noise_sigma_dense};
+pub use laser_noise::{LaserNoise, MAX_IMAGE_SIZE_PX, noise_sigma, noise_sigma_dense};
 pub use localisation::Localisation;
 pub use threshold::{SignalView, Threshold, ThresholdKey, TickFilter};
 pub use velocity::Velocity;
