@@ -1,7 +1,8 @@
-//! The laser noise vital's signal stage (§III-E): the estimator on one scan of the simulated
-//! LMS-111 (541 beams) clean and under the laser-noise fault, the whole signal of an hour of
-//! scans at the paper's 1 Hz, and a hostile scan (10 million beams drawn into the largest
-//! image the profile allows, 10 000 px), which must finish in seconds (issue 25).
+//! The laser noise vital's signal stage (§III-E), for both estimators (the Cartesian image's σ
+//! and the range image's σ²): one scan of the simulated LMS-111 (541 beams) clean and under
+//! the laser-noise fault, the whole signal of an hour of scans at the paper's 1 Hz, and a
+//! hostile scan (10 million beams; the Cartesian one drawn into the largest image the profile
+//! allows, 10 000 px), which must finish in seconds (issue 25).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng as _;
@@ -11,7 +12,7 @@ use robot_vitals::profile::Profile;
 use robot_vitals::recording::{Pose2, Scan};
 use robot_vitals::sim::sensors::{self, RangeNoise};
 use robot_vitals::sim::world::Arena;
-use robot_vitals::vitals::{self, noise_sigma};
+use robot_vitals::vitals::{self, noise_sigma, range_image_variance};
 
 /// A scan of the simulated hall from `x_m` along the lane, with range noise σ = `scale`·r.
 fn hall_scan(x_m: f64, scale: f64, rng: &mut ChaCha8Rng) -> Scan {
@@ -63,18 +64,25 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("laser_noise");
     group.bench_function("cartesian_541_clean", |b| b.iter(|| noise_sigma(&clean, 600, 40.0)));
     group.bench_function("cartesian_541_noisy", |b| b.iter(|| noise_sigma(&noisy, 600, 40.0)));
+    group.bench_function("range_image_541_clean", |b| b.iter(|| range_image_variance(&clean)));
+    group.bench_function("range_image_541_noisy", |b| b.iter(|| range_image_variance(&noisy)));
 
     let profile = Profile::built_in("husky").expect("husky");
     let vital = vitals::by_id("laser_noise").expect("laser_noise");
     let ctx = profile.context(vital, 1.0);
     let ticks = hour_of_scans();
     group.bench_function("signal_1h_1hz_cartesian", |b| b.iter(|| vital.signal(&ctx, &ticks)));
+    let mut image = profile.clone();
+    image.set_param(vital, "range_image", 1.0);
+    let ctx = image.context(vital, 1.0);
+    group.bench_function("signal_1h_1hz_range_image", |b| b.iter(|| vital.signal(&ctx, &ticks)));
     group.finish();
 
     let mut group = c.benchmark_group("laser_noise_hostile");
     group.sample_size(10);
     let hostile = hostile_scan(10_000_000);
     group.bench_function("cartesian_10M_beams_10000px", |b| b.iter(|| noise_sigma(&hostile, 10_000, 40.0)));
+    group.bench_function("range_image_10M_beams", |b| b.iter(|| range_image_variance(&hostile)));
     group.finish();
 }
 

@@ -44,6 +44,7 @@ vitals:
   laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
+    range_image: false # σ of the scan drawn around the robot; true: σ² of the ranges laid into a grey image (§III-E as worded; docs/vitals.md §5)
     image_size_px: 600 # 600×600 image (§III-E)
     px_per_m: 40.0     # 40 px/m: the LMS-111's 20 m range would overflow it; 7.5 m fits (§III-E)
     a: 5.0             # §III-E

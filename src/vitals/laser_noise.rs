@@ -1,5 +1,15 @@
-//! Laser noise σ_noise (§III-E): how noisy is the laser scan, drawn as an image, by the fast noise
-//! estimator of Immerkær (1996)?
+//! Laser noise (§III-E): how noisy is the laser scan, by the fast noise estimator of Immerkær
+//! (1996) applied to an image of the scan. Two images, chosen by the profile (`range_image`):
+//!
+//! - the **Cartesian image** (the default; what the authors' `snr_estimator.py` computes): each
+//!   valid return lit at its position around the robot, and the event is Immerkær's σ of that
+//!   image ([`noise_sigma`]);
+//! - the **range image** (§III-E as worded: "the laser scanner measurement array is first
+//!   rearranged as a square gray scale image"): the ranges in beam order laid row by row, as
+//!   grey levels between the sensor's range limits, and the event is the noise variance σ² of
+//!   that image ([`range_image_variance`]).
+//!
+//! docs/vitals.md §5 gives both formulas and the comparison that chose the default.
 
 use rayon::prelude::*;
 
@@ -7,7 +17,8 @@ use super::{Context, Curve, ParamKind, ParamSpec, Stage, Vital, finite};
 use crate::inputs::{Input, Ticks};
 use crate::recording::Scan;
 
-/// Laser noise: Immerkær's σ of the scan drawn into an occupancy image.
+/// Laser noise: Immerkær's σ of the scan drawn into an occupancy image, or σ² of the ranges
+/// rearranged into a grey image.
 pub struct LaserNoise;
 
 /// Immerkær's Laplacian-difference mask: it cancels image structure up to second order and
@@ -16,6 +27,11 @@ pub const MASK: [[i32; 3]; 3] = [[1, -2, 1], [-2, 4, -2], [1, -2, 1]];
 
 /// Grey level of a pixel that a beam's return falls in.
 const LIT: i64 = 255;
+
+/// Grey level of a return at `range_max` in the range image (`range_min` is 0): the top of an
+/// 8-bit grey scale, as the images Immerkær's estimator was made for. No rounding to whole
+/// levels: that would add its own noise (σ² = 1/12) and hide a noise under one level.
+pub const RANGE_IMAGE_GREY_MAX: f64 = 255.0;
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -38,6 +54,18 @@ const PARAMS: &[ParamSpec] = &[
         min: 0.01,
         max: 10000.0,
     },
+    // `paper` is the default here. The paper's wording is the range image (1); the default stays
+    // the Cartesian image of the authors' code, as docs/vitals.md §5 ("Which estimator") says why.
+    ParamSpec {
+        key: "range_image",
+        stage: Stage::Signal,
+        kind: ParamKind::Flag,
+        paper: 0.0,
+        unit: "",
+        help: "on: the ranges in beam order laid row by row into a square grey image (range_min → 0, range_max → 255), event σ² (§III-E as worded); off: the returns drawn around the robot, event σ (the authors' code); a and b differ between the two",
+        min: 0.0,
+        max: 1.0,
+    },
     ParamSpec {
         key: "a",
         stage: Stage::Probability,
@@ -54,9 +82,11 @@ const PARAMS: &[ParamSpec] = &[
         kind: ParamKind::Real,
         paper: 1.0,
         unit: "",
-        help: "σ at which P = 0.5 (§III-E)",
+        help: "the event (σ; σ² with range_image) at which P = 0.5 (§III-E)",
         min: -100.0,
-        max: 100.0,
+        // σ² of a range image reaches (√(π/2)/6 · 8·255)² ≈ 1.8·10⁵ grey levels², and a short
+        // range sensor's nominal σ² can be hundreds.
+        max: 200_000.0,
     },
 ];
 
@@ -254,6 +284,68 @@ pub fn noise_sigma_dense(scan: &Scan, size: usize, px_per_m: f64) -> f64 {
     normaliser(size) * total as f64
 }
 
+/// The range image's side and rows for `beams` beams: side S = ⌈√beams⌉, rows ⌈beams / S⌉ (the
+/// last row holds what is left, so every beam is in the image and no pixel is made up).
+pub fn range_image_shape(beams: usize) -> (usize, usize) {
+    let root = beams.isqrt();
+    let side = if root * root < beams { root + 1 } else { root };
+    (side, if side == 0 { 0 } else { beams.div_ceil(side) })
+}
+
+/// §III-E as worded: σ² of the scan's ranges rearranged into a grey image, by Immerkær's
+/// estimator.
+///
+/// The ranges, in beam order, are laid row by row into an image of [`range_image_shape`], each
+/// valid return r (finite, range_min ≤ r ≤ range_max) as the grey level
+/// g = 255·(r − range_min)/(range_max − range_min). The mask [`MASK`] is applied wherever its
+/// 3×3 window lies wholly on valid returns (the interior of the image, as Immerkær's estimator
+/// is: no border is made up), and
+///
+///   σ = √(π/2) / (6·n) · Σ |I ∗ N| over those n windows,   returned as σ².
+///
+/// For a square beam count with every return valid, n = (S − 2)², Immerkær's normaliser. An
+/// invalid return (no echo, NaN, out of range) leaves the nine windows that hold it out rather
+/// than being given a value: any value would differ from its neighbours and be read as noise.
+/// `None` when no window is left (fewer than 3 rows, every window holding an invalid return) or
+/// the range limits give no grey scale (not finite, or range_min ≥ range_max).
+pub fn range_image_variance(scan: &Scan) -> Option<f64> {
+    let (rmin, rmax) = (scan.range_min as f64, scan.range_max as f64);
+    if !(rmin.is_finite() && rmax.is_finite() && rmin < rmax) {
+        return None;
+    }
+    let ranges = &scan.ranges;
+    let (side, rows) = range_image_shape(ranges.len());
+    let scale = RANGE_IMAGE_GREY_MAX / (rmax - rmin);
+    let grey = |k: usize| {
+        let r = ranges[k] as f64;
+        (r.is_finite() && r >= rmin && r <= rmax).then_some((r - rmin) * scale)
+    };
+    let mut total = 0.0;
+    let mut windows = 0usize;
+    for i in 1..rows.saturating_sub(1) {
+        for j in 1..side.saturating_sub(1) {
+            // The window's last pixel lies past the last beam, and so do those of the rest of
+            // this row's windows.
+            if (i + 1) * side + j + 1 >= ranges.len() {
+                break;
+            }
+            let response = (0..3).try_fold(0.0, |acc, a| {
+                (0..3).try_fold(acc, |acc, b| {
+                    Some(acc + MASK[a][b] as f64 * grey((i + a - 1) * side + j + b - 1)?)
+                })
+            });
+            if let Some(response) = response {
+                total += f64::abs(response);
+                windows += 1;
+            }
+        }
+    }
+    (windows > 0).then(|| {
+        let sigma = (std::f64::consts::PI / 2.0).sqrt() / (6.0 * windows as f64) * total;
+        sigma * sigma
+    })
+}
+
 impl Vital for LaserNoise {
     fn id(&self) -> &'static str {
         "laser_noise"
@@ -278,14 +370,22 @@ impl Vital for LaserNoise {
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         let size = ctx.param("image_size_px").clamp(3.0, MAX_IMAGE_SIZE_PX as f64) as usize;
         let scale = ctx.param("px_per_m");
+        let range_image = ctx.flag("range_image");
         let held = ticks.scan.get(from..).unwrap_or_default();
-        // Each distinct scan once; ticks that hold the same scan share its σ. The ticks hold the
-        // scans in order, so those from `from` on are the scans from the first one they hold.
+        // Each distinct scan once; ticks that hold the same scan share its value. The ticks hold
+        // the scans in order, so those from `from` on are the scans from the first one they hold.
         let first = held.iter().flatten().next().map_or(ticks.scans.len(), |i| *i as usize);
         let scans = ticks.scans.get(first..).unwrap_or_default();
-        let sigma: Vec<f64> = scans.par_iter().map(|s| noise_sigma(s, size, scale)).collect();
+        let noise: Vec<Option<f64>> = scans
+            .par_iter()
+            .map(|s| if range_image { range_image_variance(s) } else { Some(noise_sigma(s, size, scale)) })
+            .collect();
         held.iter()
-            .map(|i| i.and_then(|i| sigma.get((i as usize).checked_sub(first)?).copied().and_then(finite)))
+            .map(|i| {
+                i.and_then(|i| {
+                    noise.get((i as usize).checked_sub(first)?).copied().flatten().and_then(finite)
+                })
+            })
             .collect()
     }
 
@@ -468,6 +568,183 @@ mod tests {
             prop_assert_eq!(image.abs_convolution_sum(), dense);
         }
 
+        #[test]
+        fn the_range_image_variance_equals_the_grid_computation(
+            ranges in proptest::collection::vec(
+                prop_oneof![8 => 0.0f32..30.0, 1 => Just(f32::INFINITY), 1 => Just(f32::NAN), 1 => Just(-2.0f32)],
+                0..700,
+            ),
+            range_min in 0.0f32..1.0,
+            range_max in 5.0f32..40.0,
+        ) {
+            let s = Scan { angle_min: 0.0, angle_increment: 0.01, range_min, range_max, ranges };
+            let fast = range_image_variance(&s);
+            let dense = range_image_variance_dense(&s);
+            prop_assert_eq!(fast.is_some(), dense.is_some());
+            if let (Some(f), Some(d)) = (fast, dense) {
+                prop_assert!((f - d).abs() <= 1e-12 * d.max(1.0), "{} vs {}", f, d);
+            }
+        }
+    }
+
+    /// The range image's σ² computed the long way: the image built as a grid (a pixel past the
+    /// last beam or on an invalid return is None), the mask applied at every interior pixel
+    /// whose window is all Some, Immerkær's sum divided by the windows counted.
+    fn range_image_variance_dense(scan: &Scan) -> Option<f64> {
+        let n = scan.ranges.len();
+        let side = (1..=n).find(|s| s * s >= n)?;
+        let rows = n.div_ceil(side);
+        let (lo, hi) = (scan.range_min as f64, scan.range_max as f64);
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return None;
+        }
+        let mut image = vec![vec![None; side]; rows];
+        for (k, &r) in scan.ranges.iter().enumerate() {
+            let r = r as f64;
+            if r.is_finite() && (lo..=hi).contains(&r) {
+                image[k / side][k % side] = Some(255.0 * (r - lo) / (hi - lo));
+            }
+        }
+        let (mut sum, mut count) = (0.0, 0);
+        for i in 1..rows.saturating_sub(1) {
+            for j in 1..side.saturating_sub(1) {
+                let mut acc = Some(0.0);
+                for (a, mask_row) in MASK.iter().enumerate() {
+                    for (b, &m) in mask_row.iter().enumerate() {
+                        acc = acc.zip(image[i + a - 1][j + b - 1]).map(|(acc, g)| acc + m as f64 * g);
+                    }
+                }
+                if let Some(acc) = acc {
+                    sum += acc.abs();
+                    count += 1;
+                }
+            }
+        }
+        (count > 0).then(|| ((std::f64::consts::PI / 2.0).sqrt() * sum / (6.0 * count as f64)).powi(2))
+    }
+
+    /// A scan of `ranges` on a sensor whose limits are 0 and 255 m, so a range is its grey.
+    fn grey_scan(ranges: Vec<f32>) -> Scan {
+        Scan { angle_min: 0.0, angle_increment: 0.01, range_min: 0.0, range_max: 255.0, ranges }
+    }
+
+    #[test]
+    fn the_range_image_is_the_smallest_square_that_holds_the_beams() {
+        assert_eq!(range_image_shape(0), (0, 0));
+        assert_eq!(range_image_shape(9), (3, 3));
+        assert_eq!(range_image_shape(10), (4, 3));
+        assert_eq!(range_image_shape(541), (24, 23));
+        assert_eq!(range_image_shape(360), (19, 19));
+        assert_eq!(range_image_shape(10_000_000), (3163, 3162));
+    }
+
+    #[test]
+    fn one_spike_in_a_flat_three_by_three_image_gives_two_pi() {
+        // One window; its response is 4·3 = 12 grey levels, so σ = √(π/2)·12/6 and σ² = 2π.
+        let mut ranges = vec![10.0; 9];
+        ranges[4] = 13.0;
+        let v = range_image_variance(&grey_scan(ranges)).expect("one window");
+        assert!((v - 2.0 * std::f64::consts::PI).abs() < 1e-12, "{v}");
+        // The grey scale follows the range limits: on a 0.5–4.5 m sensor a grey level is
+        // 4/255 m, so a spike of 1/16 m is 255/64 levels.
+        let mut ranges = vec![2.0; 9];
+        ranges[4] = 2.0625;
+        let s = Scan { range_min: 0.5, range_max: 4.5, ..grey_scan(ranges) };
+        let v = range_image_variance(&s).expect("one window");
+        let expected = std::f64::consts::FRAC_PI_2 * (4.0 * 255.0 / 64.0 / 6.0f64).powi(2);
+        assert!((v - expected).abs() < 1e-12, "{v} vs {expected}");
+    }
+
+    #[test]
+    fn a_ramp_of_ranges_has_no_noise() {
+        // Ranges linear in the beam index are a plane in the image (row i, column j: k = i·S + j),
+        // which the mask cancels, whatever S.
+        let ranges: Vec<f32> = (0..541).map(|k| 1.0 + 0.25 * k as f32).collect();
+        let v = range_image_variance(&grey_scan(ranges)).expect("windows");
+        assert!(v.abs() < 1e-18, "{v}");
+    }
+
+    #[test]
+    fn white_noise_on_a_flat_image_is_estimated_as_its_variance() {
+        // Immerkær's estimator is unbiased for Gaussian noise on a flat image: 100×100 beams at
+        // 100 grey with σ = 2 grey give σ² ≈ 4 (its standard error here is about 1 %).
+        use rand::{Rng as _, SeedableRng as _};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let ranges: Vec<f32> = (0..10_000)
+            .map(|_| (100.0 + 2.0 * rng.sample::<f64, _>(rand_distr::StandardNormal)) as f32)
+            .collect();
+        let v = range_image_variance(&grey_scan(ranges)).expect("windows");
+        assert!((v - 4.0).abs() < 0.2, "{v}");
+    }
+
+    #[test]
+    fn invalid_returns_and_missing_pixels_leave_their_windows_out() {
+        // 10 beams: 4 per row, 3 rows; the only window would reach beam 10, past the last.
+        assert_eq!(range_image_variance(&grey_scan(vec![5.0; 10])), None);
+        // 11 beams: that window exists (beams 0–2, 4–6, 8–10), the next would reach beam 11.
+        let mut ranges = vec![5.0; 11];
+        ranges[5] = 8.0;
+        let v = range_image_variance(&grey_scan(ranges)).expect("one window");
+        assert!((v - 2.0 * std::f64::consts::PI).abs() < 1e-12, "{v}");
+        // 5×5 with a spike at (1, 1) (response 12 in window (1, 1), 6 in the windows beside it,
+        // 3 on the diagonal): all nine windows, or eight without the one holding a corner NaN.
+        let mut ranges = vec![10.0; 25];
+        ranges[6] = 13.0;
+        let both = |ranges: Vec<f32>| range_image_variance(&grey_scan(ranges)).expect("windows");
+        let expected = |sum: f64, n: f64| ((std::f64::consts::PI / 2.0).sqrt() * sum / (6.0 * n)).powi(2);
+        assert!((both(ranges.clone()) - expected(12.0 + 6.0 + 6.0 + 3.0, 9.0)).abs() < 1e-12);
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -1.0, 300.0] {
+            let mut r = ranges.clone();
+            r[0] = bad;
+            assert!((both(r) - expected(6.0 + 6.0 + 3.0, 8.0)).abs() < 1e-12, "{bad}");
+        }
+        // Every window holds the centre of a 5×5 or a 3×3 image.
+        let mut r = vec![10.0; 25];
+        r[12] = f32::NAN;
+        assert_eq!(range_image_variance(&grey_scan(r)), None);
+        let mut r = vec![10.0; 9];
+        r[4] = f32::NAN;
+        assert_eq!(range_image_variance(&grey_scan(r)), None);
+        // No grey scale without finite, ordered limits.
+        for (lo, hi) in [(1.0, 1.0), (2.0, 1.0), (0.0, f32::INFINITY), (f32::NAN, 1.0)] {
+            let s = Scan { range_min: lo, range_max: hi, ..grey_scan(vec![0.5; 25]) };
+            assert_eq!(range_image_variance(&s), None, "{lo} {hi}");
+        }
+    }
+
+    #[test]
+    fn the_vital_reads_the_estimator_its_profile_chooses() {
+        use crate::inputs::Ticks;
+        use crate::profile::Profile;
+        let varied_scan = |k: usize| {
+            let ranges: Vec<f32> = (0..541).map(|i| 2.0 + ((i * 7919 + k * 31) % 97) as f32 / 50.0).collect();
+            scan(ranges)
+        };
+        let mut ticks = Ticks { dt_s: 1.0, ..Default::default() };
+        for k in 0..6 {
+            ticks.scans.push(varied_scan(k));
+        }
+        ticks.scan = vec![None, Some(0), Some(1), Some(1), Some(2), Some(3), Some(4), Some(5)];
+        ticks.ekf = vec![None; 8];
+        let mut profile = Profile::built_in("husky").expect("husky");
+        let ctx = profile.context(&LaserNoise, 1.0);
+        let cartesian = LaserNoise.signal(&ctx, &ticks);
+        assert_eq!(cartesian[0], None);
+        assert_eq!(cartesian[3], Some(noise_sigma(&ticks.scans[1], 600, 40.0)));
+        profile.set_param(&LaserNoise, "range_image", 1.0);
+        let ctx = profile.context(&LaserNoise, 1.0);
+        let image = LaserNoise.signal(&ctx, &ticks);
+        let expected: Vec<Option<f64>> = ticks
+            .scan
+            .iter()
+            .map(|i| i.and_then(|i| range_image_variance(&ticks.scans[i as usize])))
+            .collect();
+        assert_eq!(image, expected);
+        assert!(image[1].is_some_and(|v| v > 0.0) && image[1] != cartesian[1]);
+        // Grown tick by tick, both give the same values as the whole series.
+        for from in 0..8 {
+            assert_eq!(LaserNoise.signal_from(&ctx, &ticks, from), image[from..].to_vec());
+        }
     }
 
     #[test]

@@ -24,7 +24,10 @@ mod velocity;
 pub use curve::{Curve, gaussian, logistic};
 pub use goal_progress::GoalProgress;
 pub use jerk::Jerk;
-pub use laser_noise::{LaserNoise, MAX_IMAGE_SIZE_PX, noise_sigma, noise_sigma_dense};
+pub use laser_noise::{
+    LaserNoise, MAX_IMAGE_SIZE_PX, RANGE_IMAGE_GREY_MAX, noise_sigma, noise_sigma_dense, range_image_shape,
+    range_image_variance,
+};
 pub use localisation::Localisation;
 pub use threshold::{SignalView, Threshold, ThresholdKey, TickFilter};
 pub use velocity::Velocity;
