@@ -112,6 +112,11 @@ pub enum Command {
         /// An event that starts this many seconds after a fault window still catches it.
         #[arg(long, default_value_t = crate::evaluate::DEFAULT_GRACE_S)]
         grace: f64,
+        /// Another profile (a file or a built-in) to score on the same runs, side by side with
+        /// `--profile`: its ρ with each vital left out and each vital's detection. Repeatable;
+        /// its sampling, topics and goal must be those of `--profile`.
+        #[arg(long, value_name = "PROFILE")]
+        compare: Vec<String>,
     },
     /// Fit a profile to a new robot from its own recordings: nominal runs set where each vital's
     /// P curve sits; degraded runs (or `<recording>.faults.yaml` windows) sharpen it.
@@ -837,7 +842,7 @@ fn reduce(dir: &std::path::Path, out: Option<PathBuf>, plot: Option<PathBuf>) ->
 
 fn evaluate(
     inputs: &[PathBuf],
-    profile: &str,
+    (profile, compare): (&str, &[String]),
     out: Option<PathBuf>,
     grace_s: f64,
     topics: &[TopicOverride],
@@ -845,10 +850,18 @@ fn evaluate(
     crate::evaluate::check_grace(grace_s)?;
     let files = crate::batch::collect_recordings(inputs)?;
     let (profile, source) = load_profile(profile, topics, &files)?;
+    let compared = compare
+        .iter()
+        .map(|spec| {
+            let (other, name) = load_profile(spec, topics, &files)?;
+            crate::evaluate::check_compared(&profile, &other, &name)?;
+            Ok((other, name))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let bar = count_bar("analysing", files.len());
     let (runs, failures) = crate::evaluate::load(&files, &profile, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let report = crate::evaluate::evaluate(runs, failures, &profile, &source, grace_s);
+    let report = crate::evaluate::evaluate(runs, failures, &profile, &source, grace_s, &compared);
     print!("{}", crate::evaluate::report_text(&report));
     if let Some(out) = out {
         crate::evaluate::save_json(&report, &out)?;
@@ -969,8 +982,8 @@ pub fn main() -> ExitCode {
         }
         Command::Simulate(args) => simulate(args),
         Command::Batch(args) => batch(args, &topics),
-        Command::Evaluate { experiment: Experiment { recordings, profile }, out, grace } => {
-            evaluate(&recordings, &profile, out, grace, &topics)
+        Command::Evaluate { experiment: Experiment { recordings, profile }, out, grace, compare } => {
+            evaluate(&recordings, (&profile, &compare), out, grace, &topics)
         }
         Command::Fit {
             nominal,

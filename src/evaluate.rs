@@ -6,7 +6,8 @@
 //! does the health fall with it.
 //!
 //! Every variant of the profile is an [`Analysis::update`] of the one analysis of each
-//! recording (cached stages), never a second read. Runs that did not reach their goal are
+//! recording (cached stages), never a second read; so are the other profiles compared with it
+//! (`--compare`: the same figures under each, on the same runs). Runs that did not reach their goal are
 //! counted and listed; a run with no fault file counts for ρ and the trend only.
 
 use std::fmt::Write as _;
@@ -42,6 +43,13 @@ pub enum EvaluateError {
     /// No recording could be analysed.
     #[error("no recording could be analysed")]
     NothingAnalysed,
+    /// A profile to compare reads the recordings otherwise than the one evaluated: its runs
+    /// would have to be read again, and would not be the same runs.
+    #[error("--compare {profile}: its sampling, topics and goal must be those of the profile evaluated")]
+    CompareResamples {
+        /// The profile to compare.
+        profile: String,
+    },
     /// The report could not be written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -188,6 +196,18 @@ pub struct ModeFigures {
     pub figures: Variant,
 }
 
+/// Another profile's figures on the same runs (`evaluate --compare`): what [`Report::health`]
+/// and [`Report::vitals`] are for the profile evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Compared {
+    /// Where the profile came from.
+    pub profile: String,
+    /// Its ρ(average health, T_comp) and its health's detection.
+    pub health: Variant,
+    /// Each vital alone under it, and it without the vital.
+    pub vitals: Vec<VitalFigures>,
+}
+
 /// The trend across levels.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Trend {
@@ -227,6 +247,8 @@ pub struct Report {
     pub modes: Vec<ModeFigures>,
     /// Where every run's label ends in a number.
     pub trend: Option<Trend>,
+    /// The other profiles compared with it, in the order given.
+    pub compared: Vec<Compared>,
 }
 
 /// Each run's summary row, as `batch` makes it.
@@ -286,13 +308,48 @@ fn trend(runs: &[Run]) -> Option<Trend> {
     })
 }
 
-/// Evaluates `runs` under `profile` (`source` names it) with `grace_s`.
+/// The health's figures under `profile` and each vital's (alone, and the profile without it),
+/// leaving every analysis up to date with `profile`.
+fn figures(runs: &mut [Run], profile: &Profile, grace_s: f64) -> (Variant, Vec<VitalFigures>) {
+    let spearman_without: Vec<Option<Spearman>> =
+        registry().iter().map(|v| variant(runs, &without(profile, v.id()), grace_s).spearman).collect();
+    let health = variant(runs, profile, grace_s);
+    let vitals = registry()
+        .iter()
+        .enumerate()
+        .zip(spearman_without)
+        .map(|((i, v), spearman_without)| {
+            let runs: Vec<RunDetection> = runs
+                .iter()
+                .filter_map(|r| {
+                    let starts = vital_event_starts(r.analysis.vital(i).p, r.analysis.ticks().dt_s);
+                    Some(detect(&starts, r.windows.as_ref()?, r.analysis.summary().duration_s, grace_s))
+                })
+                .collect();
+            VitalFigures { vital: v.id().to_owned(), detection: Detection::total(&runs), spearman_without }
+        })
+        .collect();
+    (health, vitals)
+}
+
+/// Refuses a profile to compare with `profile` that would need the recordings read again
+/// ([`crate::analysis::needs_resample`]); `source` names it.
+pub fn check_compared(profile: &Profile, other: &Profile, source: &str) -> Result<(), EvaluateError> {
+    if crate::analysis::needs_resample(profile, other) {
+        return Err(EvaluateError::CompareResamples { profile: source.to_owned() });
+    }
+    Ok(())
+}
+
+/// Evaluates `runs` under `profile` (`source` names it) with `grace_s`, and each profile of
+/// `compare` (checked by [`check_compared`]) on the same runs.
 pub fn evaluate(
     mut runs: Vec<Run>,
     failures: Vec<Failure>,
     profile: &Profile,
     source: &str,
     grace_s: f64,
+    compare: &[(Profile, String)],
 ) -> Report {
     let modes = Combine::ALL
         .iter()
@@ -310,25 +367,15 @@ pub fn evaluate(
             ModeFigures { combine, rule, alarm_p_above, figures: variant(&mut runs, &p, grace_s) }
         })
         .collect();
-    let spearman_without: Vec<Option<Spearman>> =
-        registry().iter().map(|v| variant(&mut runs, &without(profile, v.id()), grace_s).spearman).collect();
-    // The profile as given last, so that every analysis ends up to date with it.
-    let health = variant(&mut runs, profile, grace_s);
-    let vitals = registry()
+    let compared = compare
         .iter()
-        .enumerate()
-        .zip(spearman_without)
-        .map(|((i, v), spearman_without)| {
-            let runs: Vec<RunDetection> = runs
-                .iter()
-                .filter_map(|r| {
-                    let starts = vital_event_starts(r.analysis.vital(i).p, r.analysis.ticks().dt_s);
-                    Some(detect(&starts, r.windows.as_ref()?, r.analysis.summary().duration_s, grace_s))
-                })
-                .collect();
-            VitalFigures { vital: v.id().to_owned(), detection: Detection::total(&runs), spearman_without }
+        .map(|(other, name)| {
+            let (health, vitals) = figures(&mut runs, other, grace_s);
+            Compared { profile: name.clone(), health, vitals }
         })
         .collect();
+    // The profile as given last, so that every analysis ends up to date with it.
+    let (health, vitals) = figures(&mut runs, profile, grace_s);
     let summaries: Vec<(PathBuf, bool, bool)> =
         runs.iter().map(|r| (r.file.clone(), r.analysis.end().reached, r.windows.is_some())).collect();
     Report {
@@ -343,6 +390,7 @@ pub fn evaluate(
         vitals,
         modes,
         trend: trend(&runs),
+        compared,
     }
 }
 
@@ -468,6 +516,9 @@ pub fn report_text(r: &Report) -> String {
             detection_cells(&m.figures.detection)
         );
     }
+    if !r.compared.is_empty() {
+        compared_text(&mut out, r);
+    }
     match &r.trend {
         Some(t) => {
             let levels: Vec<String> = t.levels.iter().map(|(l, n)| format!("{l} ({n})")).collect();
@@ -492,6 +543,41 @@ pub fn report_text(r: &Report) -> String {
         }
     }
     out
+}
+
+/// The profiles compared side by side: [1] the one evaluated, then those of `--compare`.
+fn compared_text(out: &mut String, r: &Report) {
+    let all: Vec<(&str, &Variant, &[VitalFigures])> =
+        std::iter::once((r.profile.as_str(), &r.health, &r.vitals[..]))
+            .chain(r.compared.iter().map(|c| (c.profile.as_str(), &c.health, &c.vitals[..])))
+            .collect();
+    let _ = writeln!(out, "\nprofiles compared on the same runs:");
+    for (i, (name, _, _)) in all.iter().enumerate() {
+        let _ = writeln!(out, "  [{}] {name}", i + 1);
+    }
+    let _ = writeln!(
+        out,
+        "{:<26}  {:<41}  {DETECTION_HEAD}",
+        "profile, alarm", "ρ(health, T_comp) without the vital"
+    );
+    for (i, (_, health, vitals)) in all.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<26}  {:<41}  {}",
+            format!("[{}] health", i + 1),
+            format!("all vitals {}", rho(&health.spearman)),
+            detection_cells(&health.detection)
+        );
+        for v in vitals.iter() {
+            let _ = writeln!(
+                out,
+                "{:<26}  {:<41}  {}",
+                format!("[{}] {} P > {VITAL_ALARM_P}", i + 1, v.vital),
+                rho(&v.spearman_without),
+                detection_cells(&v.detection)
+            );
+        }
+    }
 }
 
 #[cfg(test)]

@@ -213,3 +213,83 @@ fn evaluate_refuses_a_negative_grace_and_a_missing_path() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("--grace"), "{err}");
 }
+
+#[test]
+fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
+    // A small laser-noise experiment (2 trials a level), the husky profile against one with the
+    // range image estimator: the compared figures, made by updating the runs' analyses, must be
+    // those of an evaluation under that profile from a fresh read, and the vitals it does not
+    // change must score as under husky.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exp = dir.path().join("exp");
+    let (code, out, err) = run(&[
+        "simulate".as_ref(),
+        "--scenario".as_ref(),
+        "laser-noise".as_ref(),
+        "--trials".as_ref(),
+        "2".as_ref(),
+        "--experiment".as_ref(),
+        exp.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let husky = include_str!("../profiles/husky.yaml");
+    let image = husky
+        .replace("range_image: false", "range_image: true")
+        .replace("    b: 1.0             # §III-E", "    b: 20.0");
+    assert_ne!(image, husky);
+    let image_path = dir.path().join("image.yaml");
+    std::fs::write(&image_path, image).expect("write profile");
+
+    let both = dir.path().join("both.json");
+    let (code, out, err) = run(&[
+        "evaluate".as_ref(),
+        exp.as_os_str(),
+        "--compare".as_ref(),
+        image_path.as_os_str(),
+        "--out".as_ref(),
+        both.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("profiles compared on the same runs"), "{out}");
+    assert!(out.contains("[2] laser_noise P > 0.5"), "{out}");
+    let alone = dir.path().join("alone.json");
+    let (code, out, err) = run(&[
+        "evaluate".as_ref(),
+        exp.as_os_str(),
+        "--profile".as_ref(),
+        image_path.as_os_str(),
+        "--out".as_ref(),
+        alone.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let read = |p: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).expect("json")).expect("valid JSON")
+    };
+    let (both, alone) = (read(&both), read(&alone));
+    let compared = &both["compared"][0];
+    assert_eq!(compared["profile"].as_str().expect("name"), image_path.display().to_string());
+    assert_eq!(compared["health"], alone["health"]);
+    assert_eq!(compared["vitals"], alone["vitals"]);
+    let vitals = |r: &serde_json::Value| r.as_array().expect("vitals").clone();
+    for (h, c) in vitals(&both["vitals"]).iter().zip(vitals(&compared["vitals"])) {
+        if h["vital"] != "laser_noise" {
+            assert_eq!(h["detection"], c["detection"], "{}", h["vital"]);
+        }
+    }
+    // The range image's σ² under the two strongest noise levels (σ = 0.15·r and 0.225·r) is
+    // tens of grey levels², far above 20: those four windows at least are caught.
+    let laser =
+        |v: &[serde_json::Value]| v.iter().find(|x| x["vital"] == "laser_noise").expect("laser").clone();
+    let caught = laser(&vitals(&compared["vitals"]))["detection"]["detected"].as_u64().expect("count");
+    assert!(caught >= 4, "{}", compared["vitals"]);
+
+    // A profile that samples otherwise would need the runs read again: refused.
+    let other = husky.replace("rate_hz: 1.0 ", "rate_hz: 2.0 ");
+    assert_ne!(other, husky);
+    let other_path = dir.path().join("other.yaml");
+    std::fs::write(&other_path, other).expect("write profile");
+    let (code, _, err) =
+        run(&["evaluate".as_ref(), exp.as_os_str(), "--compare".as_ref(), other_path.as_os_str()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--compare") && err.contains("sampling"), "{err}");
+}
