@@ -47,6 +47,7 @@ vitals:
   laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
+    range_image: false # authors' code (snr_estimator.py: the returns drawn around the robot, σ); true: §III-E's wording, σ² of the ranges laid into a grey image
     image_size_px: 600 # authors' code (snr_estimator.py)
     px_per_m: 40.0     # authors' code (snr_estimator.py): 7.5 m of the LMS-111's 20 m fit the image
     a: 5.0             # paper §III-E

@@ -82,6 +82,7 @@ vitals:
   laser_noise:  # laser noise σ_noise
     enabled: true
     weight: 1
+    range_image: false  # default false, authors' code (snr_estimator.py: the returns drawn around the robot, σ)
     image_size_px: 600  # px; default 600, authors' code; the scan is drawn into a square image of this side, the robot at its centre (§III-E)
     px_per_m: 80  # px/m; default 40, authors' code; image scale (§III-E); returns beyond the image edge are not drawn
     a: 73.59  # default 5, paper §III-E; sigmoid steepness (§III-E)

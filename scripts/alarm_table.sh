@@ -7,6 +7,7 @@
 # ROBOT is husky (default) or turtlebot. Prints one evaluate report per scenario, scored with
 # the alarm chosen on the fit seeds, and writes that profile to WORKDIR/fitted_<robot>.yaml.
 set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BIN="${1:-target/release/robot-vitals}"
 WORK="${2:-alarm_work}"
 ROBOT="${3:-husky}"
@@ -30,7 +31,8 @@ mapfile -t NOMINAL < <(find "$WORK/$ROBOT/fit" -path '*_0.00/*' -o -path '*_0s/*
 mapfile -t DEGRADED < <(find "$WORK/$ROBOT/fit" -name '*.mcap' | sort | grep -v -F -x -f <(printf '%s\n' "${NOMINAL[@]}"))
 # The robot's vital constants stay as its shipped profile has them (the Husky's are the paper's,
 # the TurtleBot's are fitted by scripts/fit_turtlebot.sh); only the alarm is chosen here.
-"$BIN" fit "${NOMINAL[@]}" --degraded "${DEGRADED[@]}" --base "$ROBOT" --alarm --alarm-only --out "$WORK/fitted_$ROBOT.yaml"
+# The profile file of this checkout (not the one built into the binary, which may be older).
+"$BIN" fit "${NOMINAL[@]}" --degraded "${DEGRADED[@]}" --base "$ROOT/profiles/$ROBOT.yaml" --alarm --alarm-only --out "$WORK/fitted_$ROBOT.yaml"
 for s in "${SCENARIOS[@]}"; do
   name="${s//,/+}"
   echo "== $ROBOT, $name (held out: the test seeds)"

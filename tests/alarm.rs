@@ -111,7 +111,7 @@ fn evaluate_s_persistence_row_is_what_the_csvs_say() {
     let files: Vec<PathBuf> = robot_vitals::batch::collect_recordings(&[dir.path().to_owned()]).unwrap();
     let (runs, failures) = robot_vitals::evaluate::load(&files, &profile, &|| {}).unwrap();
     assert!(failures.is_empty());
-    let report = robot_vitals::evaluate::evaluate(runs, Vec::new(), &profile, "test", 5.0);
+    let report = robot_vitals::evaluate::evaluate(runs, Vec::new(), &profile, "test", 5.0, &[]);
     let row = report.rules.iter().find(|r| r.rule == AlarmKind::Persistence).unwrap();
 
     // The same figures from each run's CSV: an alarm starts where the column turns to
