@@ -19,7 +19,8 @@ fn hall_scan(x_m: f64, scale: f64, rng: &mut ChaCha8Rng) -> Scan {
     let arena = Arena::hall();
     let pose = Pose2 { x: x_m, y: arena.start_m[1], yaw: 0.0 };
     let noise = RangeNoise { own_m: sensors::RANGE_NOISE_M, scale };
-    let msg = sensors::laser_scan(0, sensors::scan_ranges(&arena, &pose, noise, rng), 0.1);
+    let laser = &sensors::LMS_111;
+    let msg = sensors::laser_scan(0, laser, sensors::scan_ranges(&arena, &pose, laser, noise, rng), 0.1);
     Scan {
         angle_min: msg.angle_min,
         angle_increment: msg.angle_increment,

@@ -53,7 +53,7 @@ fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm_and_leave_no_blind_spot(
     assert!(a.adverse_events().is_empty(), "{:?}", a.adverse_events());
     // The health, once warm, is defined on every tick to the end.
     let s = a.summary();
-    assert!(s.warm_up_ticks <= 2 + husky().health.window - 1, "warm-up {}", s.warm_up_ticks);
+    assert!(s.warm_up_ticks < 2 + husky().health.window, "warm-up {}", s.warm_up_ticks);
     assert_eq!(s.undefined_after_warm_up, 0);
     assert!(a.health()[s.warm_up_ticks..].iter().all(Option::is_some));
 }

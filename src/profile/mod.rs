@@ -502,6 +502,93 @@ impl Profile {
     }
 }
 
+/// Why `health.alarm` cannot be right, as (key under it, reason).
+fn check_alarm(a: &crate::settings::AlarmSettings) -> Result<(), (String, String)> {
+    let bad = |key: &str, reason: String| Err((key.to_owned(), reason));
+    for (key, p) in [("p_on", a.p_on), ("p_off", a.p_off)] {
+        if !(0.0..=1.0).contains(&p) {
+            return bad(key, format!("must be a probability in [0, 1], not {p}"));
+        }
+    }
+    if a.p_off > a.p_on {
+        return bad(
+            "p_off",
+            format!("{} is above p_on {}: the alarm could never clear below where it rose", a.p_off, a.p_on),
+        );
+    }
+    for (key, n) in [("ticks", a.ticks), ("clear_ticks", a.clear_ticks)] {
+        if !(1..=100_000).contains(&n) {
+            return bad(key, format!("must be a whole number of ticks in [1, 100000], not {n}"));
+        }
+    }
+    if !(a.cusum_slack.is_finite() && (0.0..=1.0).contains(&a.cusum_slack)) {
+        return bad("cusum_slack", format!("must be in [0, 1], not {}", a.cusum_slack));
+    }
+    if !(a.cusum_threshold.is_finite() && a.cusum_threshold > 0.0 && a.cusum_threshold <= 1e6) {
+        return bad("cusum_threshold", format!("must be in (0, 1e6], not {}", a.cusum_threshold));
+    }
+    if !(a.min_duration_s.is_finite() && (0.0..=86_400.0).contains(&a.min_duration_s)) {
+        return bad("min_duration_s", format!("must be in [0, 86400] s, not {}", a.min_duration_s));
+    }
+    for (id, r) in &a.reference {
+        if vitals::by_id(id).is_none() {
+            return bad(&format!("reference.{id}"), "is not a vital this tool knows".into());
+        }
+        if !(0.0..=1.0).contains(r) {
+            return bad(&format!("reference.{id}"), format!("must be a probability in [0, 1], not {r}"));
+        }
+    }
+    Ok(())
+}
+
+/// The `health.alarm` block, each key with what it does.
+fn write_alarm(out: &mut String, a: &crate::settings::AlarmSettings) {
+    let _ = writeln!(out, "  alarm:  # the alarm a robot acts on (docs/vitals.md, \"The alarm\")");
+    let _ = writeln!(
+        out,
+        "    rule: {}  # paper (health below alarm_below), suffering (or alarm_p_above), persistence, cusum",
+        a.rule.key()
+    );
+    let _ = writeln!(out, "    p_on: {}  # persistence: one vital's P above this ...", a.p_on);
+    let _ = writeln!(out, "    ticks: {}  # persistence: ... for this many consecutive ticks", a.ticks);
+    let _ = writeln!(
+        out,
+        "    p_off: {}  # persistence: clears once every vital's P is at or below this",
+        a.p_off
+    );
+    let _ = writeln!(
+        out,
+        "    cusum_slack: {}  # cusum: κ, taken off each tick's excess of P over its reference",
+        a.cusum_slack
+    );
+    let _ = writeln!(
+        out,
+        "    cusum_threshold: {}  # cusum: h, the sum that raises the alarm",
+        a.cusum_threshold
+    );
+    if a.reference.is_empty() {
+        let _ = writeln!(
+            out,
+            "    reference: {{}}  # cusum: each vital's nominal P (fit --alarm measures it); none: 0"
+        );
+    } else {
+        let _ = writeln!(out, "    reference:  # cusum: each vital's nominal P (fit --alarm measures it)");
+        for (id, r) in &a.reference {
+            let _ = writeln!(out, "      {id}: {r}");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "    clear_ticks: {}  # latch: consecutive clear ticks before it clears",
+        a.clear_ticks
+    );
+    let _ = writeln!(
+        out,
+        "    min_duration_s: {}  # latch: once raised, held at least this long",
+        a.min_duration_s
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -622,91 +709,4 @@ mod tests {
         let bak = dir.path().join("robot.yaml.bak");
         assert_ne!(Profile::from_file(&bak).unwrap().robot.nominal_speed, 0.42);
     }
-}
-
-/// Why `health.alarm` cannot be right, as (key under it, reason).
-fn check_alarm(a: &crate::settings::AlarmSettings) -> Result<(), (String, String)> {
-    let bad = |key: &str, reason: String| Err((key.to_owned(), reason));
-    for (key, p) in [("p_on", a.p_on), ("p_off", a.p_off)] {
-        if !(0.0..=1.0).contains(&p) {
-            return bad(key, format!("must be a probability in [0, 1], not {p}"));
-        }
-    }
-    if a.p_off > a.p_on {
-        return bad(
-            "p_off",
-            format!("{} is above p_on {}: the alarm could never clear below where it rose", a.p_off, a.p_on),
-        );
-    }
-    for (key, n) in [("ticks", a.ticks), ("clear_ticks", a.clear_ticks)] {
-        if !(1..=100_000).contains(&n) {
-            return bad(key, format!("must be a whole number of ticks in [1, 100000], not {n}"));
-        }
-    }
-    if !(a.cusum_slack.is_finite() && (0.0..=1.0).contains(&a.cusum_slack)) {
-        return bad("cusum_slack", format!("must be in [0, 1], not {}", a.cusum_slack));
-    }
-    if !(a.cusum_threshold.is_finite() && a.cusum_threshold > 0.0 && a.cusum_threshold <= 1e6) {
-        return bad("cusum_threshold", format!("must be in (0, 1e6], not {}", a.cusum_threshold));
-    }
-    if !(a.min_duration_s.is_finite() && (0.0..=86_400.0).contains(&a.min_duration_s)) {
-        return bad("min_duration_s", format!("must be in [0, 86400] s, not {}", a.min_duration_s));
-    }
-    for (id, r) in &a.reference {
-        if vitals::by_id(id).is_none() {
-            return bad(&format!("reference.{id}"), "is not a vital this tool knows".into());
-        }
-        if !(0.0..=1.0).contains(r) {
-            return bad(&format!("reference.{id}"), format!("must be a probability in [0, 1], not {r}"));
-        }
-    }
-    Ok(())
-}
-
-/// The `health.alarm` block, each key with what it does.
-fn write_alarm(out: &mut String, a: &crate::settings::AlarmSettings) {
-    let _ = writeln!(out, "  alarm:  # the alarm a robot acts on (docs/vitals.md, \"The alarm\")");
-    let _ = writeln!(
-        out,
-        "    rule: {}  # paper (health below alarm_below), suffering (or alarm_p_above), persistence, cusum",
-        a.rule.key()
-    );
-    let _ = writeln!(out, "    p_on: {}  # persistence: one vital's P above this ...", a.p_on);
-    let _ = writeln!(out, "    ticks: {}  # persistence: ... for this many consecutive ticks", a.ticks);
-    let _ = writeln!(
-        out,
-        "    p_off: {}  # persistence: clears once every vital's P is at or below this",
-        a.p_off
-    );
-    let _ = writeln!(
-        out,
-        "    cusum_slack: {}  # cusum: κ, taken off each tick's excess of P over its reference",
-        a.cusum_slack
-    );
-    let _ = writeln!(
-        out,
-        "    cusum_threshold: {}  # cusum: h, the sum that raises the alarm",
-        a.cusum_threshold
-    );
-    if a.reference.is_empty() {
-        let _ = writeln!(
-            out,
-            "    reference: {{}}  # cusum: each vital's nominal P (fit --alarm measures it); none: 0"
-        );
-    } else {
-        let _ = writeln!(out, "    reference:  # cusum: each vital's nominal P (fit --alarm measures it)");
-        for (id, r) in &a.reference {
-            let _ = writeln!(out, "      {id}: {r}");
-        }
-    }
-    let _ = writeln!(
-        out,
-        "    clear_ticks: {}  # latch: consecutive clear ticks before it clears",
-        a.clear_ticks
-    );
-    let _ = writeln!(
-        out,
-        "    min_duration_s: {}  # latch: once raised, held at least this long",
-        a.min_duration_s
-    );
 }

@@ -63,7 +63,9 @@ const PARAMS: &[ParamSpec] = &[
         stage: Stage::Signal,
         kind: ParamKind::Flag,
         default: 0.0,
-        source: Source::AuthorsCode { file: "build/rv_test/catkin_generated/installspace/snr_estimator.py (the Cartesian image)" },
+        source: Source::AuthorsCode {
+            file: "build/rv_test/catkin_generated/installspace/snr_estimator.py (the Cartesian image)",
+        },
         unit: "",
         help: "on: the ranges in beam order laid row by row into a square grey image (range_min → 0, range_max → 255), event σ² (§III-E as worded); off: the returns drawn around the robot, event σ (the authors' code); a and b differ between the two",
         min: 0.0,
