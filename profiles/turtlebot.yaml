@@ -8,7 +8,9 @@
 #   stuck; four levels × 5 trials, the first level nominal) and 3 nominal patrols of 600 s (seeds
 #   1501–1503); held out: the same on seeds 2000–2319 and 2501–2503, and a mixed experiment (laser
 #   noise on 0–45 % rough floor, seeds 2400–2419).
-# Held-out figures under this profile (docs/vitals.md, "TurtleBot3 Burger", has them beside
+# By hand after the fit: goal_progress a and b back to the paper's (their comments say why), and
+# health.alarm chosen by `fit --alarm-only` (scripts/alarm_table.sh ... turtlebot; benches/README.md).
+# Held-out figures of the fit itself, before those two changes (docs/vitals.md, "TurtleBot3 Burger", has them beside
 # the base profile's):
 #   health detects 27/84 fault windows; ρ(average health, T_comp) -0.87 (p 4e-26);
 #   laser noise: health 0/15, laser_noise 15/15, ρ -0.56 (p 0.01);
@@ -60,8 +62,8 @@ vitals:
     weight: 1
     lag_ticks: 3  # ticks; default 3, authors' code; L: the signal is (d(k) − d(k−L)) / (L·Δ) (§III-A)
     normalise: true  # default true, this tool; divide the filter response by that of an ideal approach at robot.nominal_speed and clamp to [−1, 1]
-    a: -37.9  # default -6, paper §III-A (1); sigmoid steepness (§III-A); negative: good progress means low P
-    b: 0.285  # default -0.15, paper §III-A (1); event at which P = 0.5 (§III-A)
+    a: -6.0  # paper §III-A (1), kept by hand: the fit's separation (a -37.9, b 0.285) raised P above 0.5 at every turn of a patrol (60 alarms an hour on held-out patrols)
+    b: -0.15  # paper §III-A (1), kept by hand with a (above)
   jerk:  # jerk ȧ_z
     enabled: true
     weight: 1
@@ -93,13 +95,18 @@ health:
   log_base: 10  # default 10, authors' code; base of the entropy's logarithm (10 in the authors' notebooks); not 1
   alarm_below: -1.4  # default -1.4, paper §VI; an adverse event is a run of ticks with health below this (§VI: −1.4)
   alarm_p_above: 0.5  # this tool: the suffering rule's level, a window's mean P(suffering) above it (null: off)
-  alarm:  # the alarm a robot acts on (docs/vitals.md, "The alarm")
-    rule: suffering  # paper (health below alarm_below), suffering (or alarm_p_above), persistence, cusum
-    p_on: 0.5  # persistence: one vital's P above this ...
-    ticks: 2  # persistence: ... for this many consecutive ticks
-    p_off: 0.3  # persistence: clears once every vital's P is at or below this
-    cusum_slack: 0.05  # cusum: κ, taken off each tick's excess of P over its reference
-    cusum_threshold: 1  # cusum: h, the sum that raises the alarm
-    reference: {}  # cusum: each vital's nominal P (fit --alarm measures it); none: 0
+  alarm:  # chosen by `fit --alarm-only` (scripts/alarm_table.sh ... turtlebot): held out in benches/README.md
+    rule: persistence  # paper (health below alarm_below), suffering (or alarm_p_above), persistence, cusum
+    p_on: 0.6  # persistence: one vital's P above this ...
+    ticks: 1  # persistence: ... for this many consecutive ticks
+    p_off: 0.36  # persistence: clears once every vital's P is at or below this
+    cusum_slack: 0.2  # cusum: κ, taken off each tick's excess of P over its reference
+    cusum_threshold: 0.25  # cusum: h, the sum that raises the alarm
+    reference:  # cusum: each vital's nominal P (fit --alarm measures it)
+      goal_progress: 0.0058
+      jerk: 0.0088
+      localisation: 0.0001
+      velocity: 0.023
+      laser_noise: 0.0061
     clear_ticks: 1  # latch: consecutive clear ticks before it clears
     min_duration_s: 0  # latch: once raised, held at least this long
