@@ -188,6 +188,8 @@ fn saturated_suffering_under_max_is_caught_by_the_second_rule() {
     let mut profile = husky();
     profile.health.combine = Combine::Max;
     profile.health.alarm_p_above = None;
+    // The health's own rules (the shipped alarm, `persistence`, reads the vitals' P instead).
+    profile.health.alarm.rule = robot_vitals::settings::AlarmKind::Suffering;
     let paper_only = sample("stuck.mcap", &profile);
     let saturated = paper_only.window_mean_p().iter().flatten().filter(|p| **p > 0.95).count();
     assert!(saturated > 0, "the stuck sample never saturates under max");
