@@ -175,10 +175,11 @@ pub struct Endpoint {
 /// bits, each little-endian (`memcpy` of the hash's halves on the little-endian machines ROS
 /// runs on).
 pub fn gid(token: &str) -> [u8; 16] {
-    // twox-hash 1.6, with no features, as zenoh's lz4_flex already builds it: a crate for
-    // XXH3 that the build did not have, or another feature of one it has (xxhash-rust's xxh3,
-    // twox-hash 2's xxhash3_128, both used by Rerun), would rebuild the viewer's crates.
-    let hash = twox_hash::xxh3::hash128(token.as_bytes());
+    // xxhash-rust's `xxh3`: the stable XXH3 (0.8) that rmw_zenoh hashes with. (twox-hash 1.6,
+    // which zenoh's lz4_flex builds anyway, implements a pre-0.8 draft of XXH3 whose values
+    // differ, 0 for an empty input among them; turning this feature on rebuilds the Rerun
+    // crates that use xxhash-rust once.)
+    let hash = xxhash_rust::xxh3::xxh3_128(token.as_bytes());
     let mut out = [0u8; 16];
     out[..8].copy_from_slice(&(hash as u64).to_le_bytes());
     out[8..].copy_from_slice(&((hash >> 64) as u64).to_le_bytes());
