@@ -68,15 +68,14 @@ fn bench(c: &mut Criterion) {
     group.bench_function("range_image_541_clean", |b| b.iter(|| range_image_variance(&clean)));
     group.bench_function("range_image_541_noisy", |b| b.iter(|| range_image_variance(&noisy)));
 
-    let profile = Profile::built_in("husky").expect("husky");
     let vital = vitals::by_id("laser_noise").expect("laser_noise");
-    let ctx = profile.context(vital, 1.0);
     let ticks = hour_of_scans();
-    group.bench_function("signal_1h_1hz_cartesian", |b| b.iter(|| vital.signal(&ctx, &ticks)));
-    let mut image = profile.clone();
-    image.set_param(vital, "range_image", 1.0);
-    let ctx = image.context(vital, 1.0);
-    group.bench_function("signal_1h_1hz_range_image", |b| b.iter(|| vital.signal(&ctx, &ticks)));
+    let mut profile = Profile::built_in("husky").expect("husky");
+    for (name, range_image) in [("signal_1h_1hz_cartesian", 0.0), ("signal_1h_1hz_range_image", 1.0)] {
+        profile.set_param(vital, "range_image", range_image);
+        let ctx = profile.context(vital, 1.0);
+        group.bench_function(name, |b| b.iter(|| vital.signal(&ctx, &ticks)));
+    }
     group.finish();
 
     let mut group = c.benchmark_group("laser_noise_hostile");

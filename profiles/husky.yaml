@@ -44,14 +44,14 @@ vitals:
     stall_speed_m_per_s: 0.01  # paper §III-D
     a: 1.5             # paper §III-D (4)
     b: 2.5             # paper §III-D (4)
-  laser_noise:         # σ_noise (§III-E)
+  laser_noise:         # σ²_noise (§III-E)
     enabled: true
     weight: 1.0
-    range_image: false # authors' code (snr_estimator.py: the returns drawn around the robot, σ); true: §III-E's wording, σ² of the ranges laid into a grey image
-    image_size_px: 600 # authors' code (snr_estimator.py)
-    px_per_m: 40.0     # authors' code (snr_estimator.py): 7.5 m of the LMS-111's 20 m fit the image
+    range_image: true  # paper §III-E: σ² of the ranges laid row by row into a grey image; false: the authors' code's σ of the returns drawn around the robot (then b: 1.0)
+    image_size_px: 600 # authors' code (snr_estimator.py); the Cartesian image only
+    px_per_m: 40.0     # authors' code (snr_estimator.py): 7.5 m of the LMS-111's 20 m fit the image; the Cartesian image only
     a: 5.0             # paper §III-E
-    b: 1.0             # paper §III-E
+    b: 6.914           # this tool: fitted for σ² of the range image on nominal simulated runs (docs/vitals.md §5); the paper's 1 is for its own image's grey scale
 health:
   combine: mean        # paper §IV (5): the mean of the vitals' P
   window: 10           # authors' code (RV_SimExp.ipynb: rolling(10)); the paper gives no window

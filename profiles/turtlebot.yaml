@@ -81,14 +81,14 @@ vitals:
     stall_speed_m_per_s: 0.02029  # m/s; default 0.01, paper §III-D; the event counts the seconds the speed stays at or below this, or at or above robot.max_speed (§III-D)
     a: 1.5  # 1/s; default 1.5, paper §III-D (4); sigmoid steepness (§III-D)
     b: 2.5  # s; default 2.5, paper §III-D (4); seconds stalled at which P = 0.5 (§III-D)
-  laser_noise:  # laser noise σ_noise
+  laser_noise:  # laser noise σ_noise (the Cartesian image)
     enabled: true
     weight: 1
-    range_image: false  # default false, authors' code (snr_estimator.py: the returns drawn around the robot, σ)
+    range_image: false  # default true, paper §III-E; here the authors' code's σ of the returns drawn around the robot, for which a and b below were fitted (scripts/fit_turtlebot.sh); the range image is not yet fitted on the Burger
     image_size_px: 600  # px; default 600, authors' code; the scan is drawn into a square image of this side, the robot at its centre (§III-E)
     px_per_m: 80  # px/m; default 40, authors' code; image scale (§III-E); returns beyond the image edge are not drawn
     a: 73.59  # default 5, paper §III-E; sigmoid steepness (§III-E)
-    b: 0.7093  # default 1, paper §III-E; σ at which P = 0.5 (§III-E)
+    b: 0.7093  # default 6.914, this tool (for the range image's σ²); σ at which P = 0.5 (§III-E)
 health:
   combine: mean  # mean (paper), max, noisy_or
   window: 10  # ticks; default 10, authors' code; W, ticks in the entropy window (§IV; 10 in the authors' notebooks)

@@ -45,6 +45,7 @@ vitals:
   laser_noise:         # σ_noise (§III-E)
     enabled: true
     weight: 1.0
+    range_image: false # the Cartesian image (the authors' code), whose ceiling this profile's b = 1 is above on 360 beams
     image_size_px: 600 # paper (§III-E)
     px_per_m: 80.0     # the LDS reaches 3.5 m: 80 px/m fills the 600 px image as 40 px/m does for 7.5 m
     a: 5.0             # paper (§III-E)

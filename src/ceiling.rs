@@ -154,6 +154,13 @@ pub fn laser_sigma_ceiling(beams: usize, size_px: usize) -> f64 {
     beams as f64 * isolated_pixel_sigma(size_px)
 }
 
+/// The largest σ² the laser vital's range image estimator can give any scan: every window's
+/// response at its largest, 8 grey steps of the full scale.
+pub fn range_image_variance_ceiling() -> f64 {
+    let sigma = (std::f64::consts::PI / 2.0).sqrt() / 6.0 * 8.0 * vitals::RANGE_IMAGE_GREY_MAX;
+    sigma * sigma
+}
+
 /// The range an enabled vital's event can take with these sensors under `profile`, and what
 /// bounds it; `None` for a vital this module knows nothing of (one added to the registry).
 fn event_range(vital: &dyn Vital, profile: &Profile, sensors: &Sensors) -> Option<(f64, f64, String)> {
@@ -164,6 +171,12 @@ fn event_range(vital: &dyn Vital, profile: &Profile, sensors: &Sensors) -> Optio
         }
         "goal_progress" | "jerk" => (-UNBOUNDED, UNBOUNDED, "its event has no bound".to_owned()),
         "velocity" | "localisation" => (0.0, UNBOUNDED, "its event is a run length, ≥ 0 s".to_owned()),
+        // The range image's σ² is bounded by the grey scale alone: no window's |I ∗ N| exceeds
+        // 8 · 255 (the mask's positive weights sum to 8), whatever the beam count.
+        "laser_noise" if ctx.flag("range_image") => {
+            let bound = range_image_variance_ceiling();
+            (0.0, bound, format!("its σ² of a grey image is at most {}", fmt_num(bound)))
+        }
         "laser_noise" => match sensors.scan_beams {
             Some(beams) => {
                 let size = ctx.param("image_size_px").clamp(3.0, 10_000.0) as usize;
@@ -314,7 +327,10 @@ mod tests {
 
     #[test]
     fn the_husky_laser_constants_cannot_alarm_on_360_beams_and_can_on_541() {
+        // The Cartesian image with the authors' b = 1.
         let mut p = profile("husky");
+        set(&mut p, "laser_noise", "range_image", 0.0);
+        set(&mut p, "laser_noise", "b", 1.0);
         let w = warnings(&p, &beams(360));
         assert_eq!(w.len(), 1, "{w:?}");
         let w = &w[0];
@@ -373,8 +389,15 @@ mod tests {
             (Reach::NeverAlarms, "vitals.velocity.b", Some(0.0))
         );
         assert!((vel.p_bound - 1.0 / (1.0 + 1.5f64.exp())).abs() < 1e-12);
-        // The paper's constants on the Husky's laser: nothing to say.
+        // The shipped constants on the Husky's laser, and the range image on any beam count:
+        // nothing to say; b beyond the grey scale's bound can never alarm.
         assert!(warnings(&profile("husky"), &beams(541)).is_empty());
+        let mut image = profile("husky");
+        assert!(warnings(&image, &beams(360)).is_empty());
+        set(&mut image, "laser_noise", "b", 2.0e5);
+        let w = warnings(&image, &beams(360));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].limit, Some(range_image_variance_ceiling()));
         // Without normalising, goal progress has no bound.
         set(&mut p, "goal_progress", "normalise", 0.0);
         assert!(!warnings(&p, &beams(541)).iter().any(|u| u.vital == "goal_progress"));

@@ -154,17 +154,28 @@ fn with_a_scan_topic_all_five_vitals_are_observed() {
     Drive { scan: true, duration_s: 12.0, ..Default::default() }.write(&path);
     let a = analyse(&path, &husky());
     let s = a.vital(index("laser_noise"));
-    let sigma = robot_vitals::vitals::noise_sigma(
-        &robot_vitals::recording::Scan {
-            angle_min: -2.356,
-            angle_increment: 4.712 / 541.0,
-            range_min: 0.05,
-            range_max: 20.0,
-            ranges: vec![3.0; 541],
-        },
-        600,
-        40.0,
-    );
+    // The test drive's scan: 541 returns at 3 m. As the husky profile reads it, a range image
+    // of equal grey levels: σ² = 0, P at the curve's floor.
+    let scan = robot_vitals::recording::Scan {
+        angle_min: -2.356,
+        angle_increment: 4.712 / 541.0,
+        range_min: 0.05,
+        range_max: 20.0,
+        ranges: vec![3.0; 541],
+    };
+    assert_eq!(robot_vitals::vitals::range_image_variance(&scan), Some(0.0));
+    assert_eq!(s.signal[2], Some(0.0));
+    assert!((s.p[2].unwrap() - logistic(0.0, 5.0, 6.914)).abs() < 1e-15);
+    // Drawn around the robot instead (range_image: false, the authors' a and b): an arc of lit
+    // pixels.
+    let mut cartesian = husky();
+    let laser = robot_vitals::vitals::by_id("laser_noise").unwrap();
+    cartesian.set_param(laser, "range_image", 0.0);
+    cartesian.set_param(laser, "b", 1.0);
+    let a = analyse(&path, &cartesian);
+    let s = a.vital(index("laser_noise"));
+    let sigma = robot_vitals::vitals::noise_sigma(&scan, 600, 40.0);
+    assert!(sigma > 0.0);
     assert!((s.signal[2].unwrap() - sigma).abs() < 1e-12);
     assert!((s.p[2].unwrap() - logistic(sigma, 5.0, 1.0)).abs() < 1e-12);
 }

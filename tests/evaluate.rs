@@ -216,10 +216,10 @@ fn evaluate_refuses_a_negative_grace_and_a_missing_path() {
 
 #[test]
 fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
-    // A small laser-noise experiment (2 trials a level), the husky profile against one with the
-    // range image estimator: the compared figures, made by updating the runs' analyses, must be
-    // those of an evaluation under that profile from a fresh read, and the vitals it does not
-    // change must score as under husky.
+    // A small laser-noise experiment (2 trials a level), the husky profile (the range image)
+    // against one with the Cartesian estimator and the authors' b: the compared figures, made by
+    // updating the runs' analyses, must be those of an evaluation under that profile from a
+    // fresh read, and the vitals it does not change must score as under husky.
     let dir = tempfile::tempdir().expect("tempdir");
     let exp = dir.path().join("exp");
     let (code, out, err) = run(&[
@@ -233,19 +233,19 @@ fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
     ]);
     assert_eq!(code, 0, "{out}\n{err}");
     let husky = include_str!("../profiles/husky.yaml");
-    let image = husky
-        .replace("range_image: false", "range_image: true")
-        .replace("    b: 1.0             # §III-E", "    b: 20.0");
-    assert_ne!(image, husky);
-    let image_path = dir.path().join("image.yaml");
-    std::fs::write(&image_path, image).expect("write profile");
+    let cartesian =
+        husky.replace("range_image: true ", "range_image: false").replace("    b: 6.914 ", "    b: 1.0 ");
+    assert_eq!(cartesian.matches("false").count(), husky.matches("false").count() + 1);
+    assert!(cartesian.contains("    b: 1.0 "), "{cartesian}");
+    let cartesian_path = dir.path().join("cartesian.yaml");
+    std::fs::write(&cartesian_path, cartesian).expect("write profile");
 
     let both = dir.path().join("both.json");
     let (code, out, err) = run(&[
         "evaluate".as_ref(),
         exp.as_os_str(),
         "--compare".as_ref(),
-        image_path.as_os_str(),
+        cartesian_path.as_os_str(),
         "--out".as_ref(),
         both.as_os_str(),
     ]);
@@ -257,7 +257,7 @@ fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
         "evaluate".as_ref(),
         exp.as_os_str(),
         "--profile".as_ref(),
-        image_path.as_os_str(),
+        cartesian_path.as_os_str(),
         "--out".as_ref(),
         alone.as_os_str(),
     ]);
@@ -267,7 +267,7 @@ fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
     };
     let (both, alone) = (read(&both), read(&alone));
     let compared = &both["compared"][0];
-    assert_eq!(compared["profile"].as_str().expect("name"), image_path.display().to_string());
+    assert_eq!(compared["profile"].as_str().expect("name"), cartesian_path.display().to_string());
     assert_eq!(compared["health"], alone["health"]);
     assert_eq!(compared["vitals"], alone["vitals"]);
     let vitals = |r: &serde_json::Value| r.as_array().expect("vitals").clone();
@@ -276,12 +276,12 @@ fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
             assert_eq!(h["detection"], c["detection"], "{}", h["vital"]);
         }
     }
-    // The range image's σ² under the two strongest noise levels (σ = 0.15·r and 0.225·r) is
-    // tens of grey levels², far above 20: those four windows at least are caught.
+    // Under husky, the range image's σ² under the two strongest noise levels (σ = 0.15·r and
+    // 0.225·r) is tens of grey levels², far above b: those four windows at least are caught.
     let laser =
         |v: &[serde_json::Value]| v.iter().find(|x| x["vital"] == "laser_noise").expect("laser").clone();
-    let caught = laser(&vitals(&compared["vitals"]))["detection"]["detected"].as_u64().expect("count");
-    assert!(caught >= 4, "{}", compared["vitals"]);
+    let caught = laser(&vitals(&both["vitals"]))["detection"]["detected"].as_u64().expect("count");
+    assert!(caught >= 4, "{}", both["vitals"]);
 
     // A profile that samples otherwise would need the runs read again: refused.
     let other = husky.replace("rate_hz: 1.0 ", "rate_hz: 2.0 ");

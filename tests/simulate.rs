@@ -96,7 +96,11 @@ fn five_seconds_stuck_drive_velocity_p_above_0_9_and_raise_an_adverse_event() {
     let events = a.adverse_events();
     assert!(!events.is_empty());
     assert!(events.iter().all(|e| e.dominant_vital.as_deref() == Some("velocity")), "{events:?}");
-    assert!(events.iter().all(|e| e.start_s >= 15.0 && e.end_s <= 30.0), "{events:?}");
+    // The shipped alarm (persistence, p_on 0.5, one tick) raises on the first tick whose
+    // velocity P passes 0.5: three seconds still, at tick 13 (P(3 s) = 0.68 with a 1.5, b 2.5).
+    let first = (1..a.len()).find(|k| p(a, "velocity", *k) > 0.5).expect("P passes 0.5");
+    assert_eq!(first, 13);
+    assert!(events.iter().all(|e| e.start_s >= first as f64 && e.end_s <= 30.0), "{events:?}");
     // The hold costs its fifteen seconds.
     let t_comp = a.end().t_comp_s.expect("reached after the hold");
     assert!((52.0..=56.0).contains(&t_comp), "{t_comp}");

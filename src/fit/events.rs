@@ -65,8 +65,10 @@ pub(super) fn fit_events(
             .unwrap_or(0.0)
     };
     let nominal_score = score(&fit.constants);
-    // Candidates above x_q only, so that at most 1 − q of the nominal ticks can reach P ≥ 0.5.
-    let mut above: Vec<f64> = degraded.iter().map(|e| curve.orient(&ctx, *e)).filter(|v| *v > x_q).collect();
+    // Candidates above every nominal event only, so that no nominal tick reaches P ≥ 0.5: the
+    // shipped alarm (persistence) raises on one such tick, and a 0.5 point among the nominal
+    // ticks' upper 5 % (or even 1 %) bought detection with a false alarm every minute or two.
+    let mut above: Vec<f64> = degraded.iter().map(|e| curve.orient(&ctx, *e)).filter(|v| *v > x_hi).collect();
     above.sort_by(f64::total_cmp);
     above.dedup();
     // At most 64 candidates, spread over the degraded events' quantiles.

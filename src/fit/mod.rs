@@ -75,7 +75,8 @@
 //! A degraded tick is one of a run given as degraded, or, when the run has fault windows
 //! ([`read_fault_windows`]), one inside a window (ticks outside them are left out: effects
 //! linger). For each vital the 0.5 point is searched over a grid of the degraded events above
-//! x_q (so that at most 1 − `quantile` of nominal ticks can reach P ≥ 0.5) for the best
+//! every nominal event (so that no nominal tick reaches P ≥ 0.5, each of which the persistence
+//! alarm would raise on) for the best
 //! *balanced accuracy* of "P ≥ 0.5" between nominal and degraded ticks, the steepness following
 //! as above; a candidate too close to x_q for P(x_q) ≤ `target_p` within the allowed steepness
 //! is not taken. Unlike the nominal rule the search may go below `min_gap` from the nominal

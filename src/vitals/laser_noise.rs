@@ -56,16 +56,14 @@ const PARAMS: &[ParamSpec] = &[
         min: 0.01,
         max: 10000.0,
     },
-    // The paper's wording is the range image (1); the default stays the Cartesian image of the
-    // authors' code until docs/vitals.md §5 ("Which estimator") has the comparison to say otherwise.
+    // The range image is §III-E's wording, and the default since the comparison on simulated
+    // ground truth in docs/vitals.md §5 ("Which estimator"); off is the authors' code's image.
     ParamSpec {
         key: "range_image",
         stage: Stage::Signal,
         kind: ParamKind::Flag,
-        default: 0.0,
-        source: Source::AuthorsCode {
-            file: "build/rv_test/catkin_generated/installspace/snr_estimator.py (the Cartesian image)",
-        },
+        default: 1.0,
+        source: Source::Paper { section: "§III-E", equation: None },
         unit: "",
         help: "on: the ranges in beam order laid row by row into a square grey image (range_min → 0, range_max → 255), event σ² (§III-E as worded); off: the returns drawn around the robot, event σ (the authors' code); a and b differ between the two",
         min: 0.0,
@@ -86,10 +84,15 @@ const PARAMS: &[ParamSpec] = &[
         key: "b",
         stage: Stage::Probability,
         kind: ParamKind::Real,
-        default: 1.0,
-        source: Source::Paper { section: "§III-E", equation: None },
+        // Not the paper's b = 1, which is for σ² on its own image, whose grey scale it does not
+        // give: on this grey scale 1 is about the median σ² of a clean scan. The Cartesian σ
+        // takes the authors' b = 1.
+        default: 6.914,
+        source: Source::Tool {
+            reason: "fitted by `fit` on nominal simulated Husky runs for σ² of the range image (docs/vitals.md §5); the paper's b = 1 is for its own image's grey scale, and the Cartesian σ takes it",
+        },
         unit: "",
-        help: "the event (σ; σ² with range_image) at which P = 0.5 (§III-E)",
+        help: "the event (σ² of the range image; σ of the Cartesian image) at which P = 0.5 (§III-E: 1 on the paper's image; 6.914 fitted for σ², 1 for σ)",
         min: -100.0,
         // σ² of a range image reaches (√(π/2)/6 · 8·255)² ≈ 1.8·10⁵ grey levels², and a short
         // range sensor's nominal σ² can be hundreds.
@@ -733,12 +736,8 @@ mod tests {
         }
         ticks.scan = vec![None, Some(0), Some(1), Some(1), Some(2), Some(3), Some(4), Some(5)];
         ticks.ekf = vec![None; 8];
+        // The husky profile takes the default, the range image.
         let mut profile = Profile::built_in("husky").expect("husky");
-        let ctx = profile.context(&LaserNoise, 1.0);
-        let cartesian = LaserNoise.signal(&ctx, &ticks);
-        assert_eq!(cartesian[0], None);
-        assert_eq!(cartesian[3], Some(noise_sigma(&ticks.scans[1], 600, 40.0)));
-        profile.set_param(&LaserNoise, "range_image", 1.0);
         let ctx = profile.context(&LaserNoise, 1.0);
         let image = LaserNoise.signal(&ctx, &ticks);
         let expected: Vec<Option<f64>> = ticks
@@ -747,10 +746,18 @@ mod tests {
             .map(|i| i.and_then(|i| range_image_variance(&ticks.scans[i as usize])))
             .collect();
         assert_eq!(image, expected);
-        assert!(image[1].is_some_and(|v| v > 0.0) && image[1] != cartesian[1]);
-        // Grown tick by tick, both give the same values as the whole series.
+        // Grown tick by tick, it gives the same values as the whole series.
         for from in 0..8 {
             assert_eq!(LaserNoise.signal_from(&ctx, &ticks, from), image[from..].to_vec());
+        }
+        profile.set_param(&LaserNoise, "range_image", 0.0);
+        let ctx = profile.context(&LaserNoise, 1.0);
+        let cartesian = LaserNoise.signal(&ctx, &ticks);
+        assert_eq!(cartesian[0], None);
+        assert_eq!(cartesian[3], Some(noise_sigma(&ticks.scans[1], 600, 40.0)));
+        assert!(image[1].is_some_and(|v| v > 0.0) && image[1] != cartesian[1]);
+        for from in 0..8 {
+            assert_eq!(LaserNoise.signal_from(&ctx, &ticks, from), cartesian[from..].to_vec());
         }
     }
 
