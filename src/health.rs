@@ -183,7 +183,8 @@ pub struct AdverseEvent {
     pub start_s: f64,
     /// End, seconds since t_s.
     pub end_s: f64,
-    /// Lowest health in the run (where defined).
+    /// Lowest health in the run where defined; +∞ when the health is undefined on every tick
+    /// of it (an alarm of a vital during the health's warm-up, §IV's window not yet full).
     pub lowest_health: f64,
     /// The rules that held on some tick of the run, the paper's first.
     pub rules: Vec<AlarmRule>,
@@ -197,6 +198,15 @@ impl AdverseEvent {
     /// `health+suffering`).
     pub fn rules_text(&self) -> String {
         self.rules.iter().map(|r| r.name()).collect::<Vec<_>>().join("+")
+    }
+
+    /// The lowest health to `decimals` places, or `–` when the health is undefined throughout.
+    pub fn lowest_health_text(&self, decimals: usize) -> String {
+        if self.lowest_health.is_finite() {
+            format!("{:.*}", decimals, self.lowest_health)
+        } else {
+            "–".to_owned()
+        }
     }
 }
 

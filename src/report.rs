@@ -287,10 +287,10 @@ pub fn summary_text(analysis: &Analysis, info: &RecordingInfo, profile_source: &
         for e in &s.adverse_events {
             let _ = writeln!(
                 out,
-                "  {:>8.1} s – {:>8.1} s  lowest {:.3}  dominant {}  alarm {}",
+                "  {:>8.1} s – {:>8.1} s  lowest {:>6}  dominant {}  alarm {}",
                 e.start_s,
                 e.end_s,
-                e.lowest_health,
+                e.lowest_health_text(3),
                 e.dominant_vital.as_deref().unwrap_or("—"),
                 e.rules_text()
             );

@@ -64,6 +64,9 @@ fn faults() -> Vec<(&'static str, SimConfig, Window)> {
     ]
 }
 
+/// A run's fault windows as `simulate` wrote them beside it, `None` where there is no file.
+type FaultWindows = Option<Vec<(f64, f64)>>;
+
 struct Runs {
     dir: tempfile::TempDir,
     nominal: Vec<PathBuf>,
@@ -598,7 +601,7 @@ fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says
     let files = |d: &Path| robot_vitals::batch::collect_recordings(&[d.to_owned()]).expect("recordings");
     let nominal: Vec<Analysis> = files(&nominal_dir).iter().map(|p| analyse(p, &base)).collect();
     // With the fault windows `simulate` wrote beside them, as the command line reads them.
-    let degraded_runs: Vec<(Analysis, Option<Vec<(f64, f64)>>)> = level_dirs
+    let degraded_runs: Vec<(Analysis, FaultWindows)> = level_dirs
         .iter()
         .flat_map(|d| files(d))
         .map(|p| (analyse(&p, &base), fit::read_fault_windows(&p).expect("fault windows")))

@@ -418,10 +418,10 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
     ui.label(format!("{} adverse event(s){moved}", s.adverse_events.len()));
     for e in &s.adverse_events {
         let text = format!(
-            "{:.1}–{:.1} s  H {:.2}  {}  ({})",
+            "{:.1}–{:.1} s  H {}  {}  ({})",
             e.start_s,
             e.end_s,
-            e.lowest_health,
+            e.lowest_health_text(2),
             e.dominant_vital.as_deref().unwrap_or("—"),
             e.rules_text()
         );
