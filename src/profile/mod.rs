@@ -548,6 +548,8 @@ mod tests {
                     e.to_string().contains("sampling.rate_hz") && e.to_string().contains("[0.01, 1000]"),
                     "{e}"
                 );
+                // Written as an exponent, not as 300 digits.
+                assert!(e.to_string().len() < 120, "{e}");
             }
         }
     }

@@ -49,7 +49,13 @@ impl SettingSpec {
         if below || value > self.max {
             let open = if self.min_exclusive { "(" } else { "[" };
             let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
-            return Some(format!("{value} is outside {open}{}, {}]{unit}", self.min, self.max));
+            // 1e-300 as Rust prints it is 300 digits: extreme values are written as exponents.
+            let shown = if value != 0.0 && !(1e-4..1e9).contains(&value.abs()) {
+                format!("{value:e}")
+            } else {
+                format!("{value}")
+            };
+            return Some(format!("{shown} is outside {open}{}, {}]{unit}", self.min, self.max));
         }
         None
     }
