@@ -60,8 +60,8 @@ health:
   alarm_p_above: 0.5   # this tool: also an alarm where a window's mean P(suffering) is above this (null: off)
   alarm:               # the alarm a robot acts on and monitor publishes (docs/vitals.md, "The alarm")
     # Chosen by `fit --alarm-only` (scripts/alarm_table.sh: six scenarios × 4 levels × 5 trials,
-    # seeds 1000–1519), 72 candidates, cross-validated over 5 folds: 130/132 fault windows held
-    # out, 0 false alarms an hour, delay median 2 s; per scenario on other seeds (5000–5519):
+    # seeds 1000–1519), 72 candidates, cross-validated over 5 folds: 131/132 fault windows held
+    # out, 0 false alarms an hour, delay median 1.6 s; per scenario on other seeds (5000–5519):
     # benches/README.md, "The alarm on ground truth".
     rule: persistence  # this tool, after NEWS2: one vital's P above p_on for `ticks` ticks
     p_on: 0.5          # the vitals' own alarm level (their P = 0.5 points)
@@ -74,6 +74,6 @@ health:
       jerk: 0.0027
       localisation: 0
       velocity: 0.023
-      laser_noise: 0.1668
+      laser_noise: 0.0001
     clear_ticks: 1     # latch: clear ticks in a row before it clears
     min_duration_s: 0  # latch: once raised, held at least this long

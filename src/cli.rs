@@ -365,6 +365,20 @@ pub struct LiveArgs {
     /// Record the messages received to this ROS 2 MCAP file, for `analyze`, `replay`, `tune`.
     #[arg(long, value_name = "OUT.mcap")]
     pub record: Option<PathBuf>,
+    /// Seconds of ticks kept: what `tune --live` shows and `--out` writes; older ticks are let
+    /// go, so memory stays bounded however long it runs (at least 120 s, which is more than any
+    /// vital looks back) [default: 3600].
+    #[arg(long, value_name = "SECONDS", value_parser = history_seconds)]
+    pub history: Option<f64>,
+}
+
+/// `--history`: a number of seconds, finite and > 0.
+#[cfg(feature = "live")]
+fn history_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
+        _ => Err(format!("{text}: expected a number of seconds > 0")),
+    }
 }
 
 /// The Zenoh endpoint when none is given: a router (or bridge) on this machine.
@@ -384,6 +398,7 @@ impl LiveArgs {
             || self.domain.is_some()
             || self.stamps.is_some()
             || self.record.is_some()
+            || self.history.is_some()
     }
 
     /// The endpoints to connect to: those given, else [`DEFAULT_CONNECT`]; none with a
@@ -442,6 +457,7 @@ impl LiveArgs {
             record: self.record.clone(),
             csv,
             duration,
+            history_s: self.history.unwrap_or(crate::live::engine::DEFAULT_HISTORY_S),
         }
     }
 }

@@ -196,6 +196,39 @@ impl Ticks {
         }
     }
 
+    /// The ticks from `first` on, as if the grid had started there, for a live session that
+    /// keeps a bounded history: tick `first` becomes tick 0 (`start_ns` its time), the scans no
+    /// kept tick holds are dropped and the rest renumbered, and the IMU samples before
+    /// `imu_from_ns` are dropped (a vital reads them over a window before each tick). Returns
+    /// the ticks kept and how many scans were dropped from the front.
+    ///
+    /// The kept ticks' inputs are exactly as they were; what a vital computes from them differs
+    /// only where it looks back past `first` (its lag, filter or window), which the caller keeps
+    /// far enough back not to matter for the ticks still to come.
+    pub fn keep_from(&self, first: usize, imu_from_ns: u64) -> (Ticks, u32) {
+        let first = first.min(self.len());
+        let dropped_scans =
+            self.scan[first..].iter().flatten().copied().min().unwrap_or(self.scans.len() as u32);
+        let dropped_scans = dropped_scans.min(self.scans.len() as u32);
+        let imu_from = self.imu_accel_z.partition_point(|(t, _)| *t < imu_from_ns);
+        let ticks = Ticks {
+            start_ns: self.time_ns(first),
+            dt_s: self.dt_s,
+            ekf: self.ekf[first..].to_vec(),
+            raw: self.raw[first..].to_vec(),
+            goal: self.goal[first..].to_vec(),
+            scan: self.scan[first..].iter().map(|i| i.map(|i| i - dropped_scans)).collect(),
+            scans: self.scans[dropped_scans as usize..].to_vec(),
+            imu_accel_z: self.imu_accel_z[imu_from..].to_vec(),
+            last_goal_ns: self.last_goal_ns,
+            end_ns: self.end_ns,
+            silent: self.silent.get(first..).map(<[u8]>::to_vec).unwrap_or_default(),
+            inputs: self.inputs.clone(),
+            warnings: Vec::new(),
+        };
+        (ticks, dropped_scans)
+    }
+
     /// The status of `input`.
     pub fn status(&self, input: Input) -> &InputStatus {
         self.inputs.iter().find(|(i, _)| *i == input).map(|(_, s)| s).unwrap_or(&InputStatus::NotMapped)

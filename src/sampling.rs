@@ -630,4 +630,14 @@ impl LiveSampler {
     pub fn is_full(&self) -> bool {
         self.sampler.full.is_some()
     }
+
+    /// The ticks it samples into were cut to those from a later tick on
+    /// ([`Ticks::keep_from`]): they now start at `start_ns` and their first `dropped_scans`
+    /// scans are gone. The grid goes on where it was.
+    pub fn rebase(&mut self, start_ns: u64, dropped_scans: u32) {
+        if self.sampler.start_ns.is_some() {
+            self.sampler.start_ns = Some(start_ns);
+        }
+        self.sampler.held_scan = self.sampler.held_scan.map(|i| i.saturating_sub(dropped_scans));
+    }
 }

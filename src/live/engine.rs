@@ -74,6 +74,16 @@ pub const MAX_HELD_BYTES: usize = 64 * 1024 * 1024;
 /// delay) a stamp may be, nanoseconds; one further is refused.
 pub const MAX_AHEAD_NS: u64 = 60_000_000_000;
 
+/// History a session keeps by default, seconds of ticks: what `tune --live` shows and what a
+/// `monitor` holds. Past it (by a quarter) the oldest ticks are let go ([`LiveSession::with_history`]).
+pub const DEFAULT_HISTORY_S: f64 = 3600.0;
+
+/// The least history a session keeps, seconds: far more than any vital looks back for the
+/// ticks to come (the goal-progress lag and filter, the IMU window, the health window), and
+/// long enough that a stall or a drift older than it has saturated its P (velocity's P is 0.99
+/// after 5.6 s, localisation's 1 after 5 s with the paper's constants).
+pub const MIN_HISTORY_S: f64 = 120.0;
+
 /// Which time a message is sampled at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Stamps {
@@ -211,7 +221,13 @@ pub struct LiveSession {
     held_bytes: usize,
     newest_ns: Option<u64>,
     arrivals: u64,
+    /// Diagnostics are due every [`DIAGNOSTICS_PERIOD_NS`] from the first tick's time (which a
+    /// rebase does not move): that time, and how many have been made.
+    diagnostics_origin_ns: Option<u64>,
     next_diagnostics: u64,
+    /// Ticks kept ([`LiveSession::with_history`]), and the ticks let go so far.
+    history_ticks: usize,
+    dropped_ticks: u64,
     stats: Stats,
     warnings: Warnings,
 }
@@ -233,10 +249,67 @@ impl LiveSession {
             held_bytes: 0,
             newest_ns: None,
             arrivals: 0,
+            diagnostics_origin_ns: None,
             next_diagnostics: 0,
+            history_ticks: 0,
+            dropped_ticks: 0,
             stats: Stats::default(),
             warnings: Warnings::default(),
         }
+        .with_history(DEFAULT_HISTORY_S)
+    }
+
+    /// Keeps about `seconds` of ticks (at least [`MIN_HISTORY_S`], at most half the grid's
+    /// [`MAX_TICKS`](crate::sampling::MAX_TICKS)): once the ticks reach a quarter more than
+    /// that, the oldest are let go and the analysis is computed anew over those kept, once (a
+    /// cost of the history's length, every quarter of it). So a session runs for months in
+    /// the memory of its history, and never fills the grid.
+    ///
+    /// What is let go is history only: the ticks still to come get the numbers a session that
+    /// kept everything would give them, since no vital looks back further than
+    /// [`MIN_HISTORY_S`] (the run-length events of velocity and localisation are counted from
+    /// the ticks kept, by which time their P has long saturated; a `cusum` alarm's sum restarts
+    /// from the kept ticks). Tick numbers in [`Step`] are the kept analysis's, valid until the
+    /// next step; [`LiveSession::dropped_ticks`] says how many came before them.
+    pub fn with_history(mut self, seconds: f64) -> Self {
+        let rate_hz = 1.0 / self.analysis.ticks().dt_s;
+        let seconds = if seconds.is_nan() { DEFAULT_HISTORY_S } else { seconds.max(MIN_HISTORY_S) };
+        let ticks = (seconds * rate_hz).ceil().min((crate::sampling::MAX_TICKS / 2) as f64);
+        self.history_ticks = (ticks as usize).max(1);
+        self
+    }
+
+    /// The ticks this session keeps at least, once it has that many ([`LiveSession::with_history`]).
+    pub fn history_ticks(&self) -> usize {
+        self.history_ticks
+    }
+
+    /// How many ticks came before the analysis's tick 0: let go by the history's bound.
+    pub fn dropped_ticks(&self) -> u64 {
+        self.dropped_ticks
+    }
+
+    /// Lets the oldest ticks go once there are a quarter more than the history: called before
+    /// a step samples anything, so that a step's tick numbers hold for the whole step.
+    fn bound_history(&mut self) {
+        let n = self.analysis.ticks().len();
+        if n < self.history_ticks.saturating_add(self.history_ticks / 4).max(2) {
+            return;
+        }
+        let first = n - self.history_ticks;
+        let ticks = self.analysis.ticks();
+        // The IMU samples a vital reads at the first kept tick: those within the longest IMU
+        // window before it (the jerk vital's `imu_window_s`, bounded by its allowed range).
+        let profile = self.analysis.profile().clone();
+        let imu_window_s = crate::vitals::by_id("jerk")
+            .map(|v| profile.param_value(v, "imu_window_s"))
+            .unwrap_or(1.0)
+            .clamp(0.0, MIN_HISTORY_S);
+        let imu_from = ticks.time_ns(first).saturating_sub((imu_window_s * 1e9) as u64);
+        let (kept, dropped_scans) = ticks.keep_from(first, imu_from);
+        self.sampler.rebase(kept.start_ns, dropped_scans);
+        self.analysis = Analysis::new(Arc::new(kept), &profile).with_open_end(true);
+        self.dropped_ticks += first as u64;
     }
 
     /// The profile's topics the session samples, as the profile names them.
@@ -338,6 +411,7 @@ impl LiveSession {
                 }
             },
         };
+        self.bound_history();
         let before = self.analysis.ticks().len();
         let mut sampled = Vec::new();
         match self.stamps {
@@ -456,6 +530,7 @@ impl LiveSession {
             }),
         };
         let Some(stream_ns) = stream_ns else { return Step::default() };
+        self.bound_history();
         let before = self.analysis.ticks().len();
         // The held messages the clock has passed go first, so that their ticks have them; no
         // tick a message still held belongs to is completed.
@@ -498,14 +573,17 @@ impl LiveSession {
         let mut step = Step { ticks: before..n.max(before), ..Default::default() };
         let Some(last) = n.checked_sub(1) else { return step };
         let last_ns = ticks.time_ns(last);
+        let origin = *self.diagnostics_origin_ns.get_or_insert(ticks.start_ns);
         while let Some(d) = self
             .next_diagnostics
             .checked_mul(DIAGNOSTICS_PERIOD_NS)
-            .and_then(|offset| ticks.start_ns.checked_add(offset))
+            .and_then(|offset| origin.checked_add(offset))
             .filter(|d| *d <= last_ns)
         {
             // The latest tick at or before d.
-            let mut k = ((d - ticks.start_ns) as f64 / (ticks.dt_s * 1e9)).floor().min(last as f64) as usize;
+            let mut k = (d.saturating_sub(ticks.start_ns) as f64 / (ticks.dt_s * 1e9))
+                .floor()
+                .min(last as f64) as usize;
             while k < last && ticks.time_ns(k + 1) <= d {
                 k += 1;
             }

@@ -50,6 +50,8 @@ pub struct MonitorOptions {
     pub csv: Option<PathBuf>,
     /// Stop by itself after this long (none: until the stop flag).
     pub duration: Option<Duration>,
+    /// Seconds of ticks the session keeps ([`LiveSession::with_history`]); `csv` holds them.
+    pub history_s: f64,
 }
 
 /// Something that takes each step's ticks as they come: the Rerun stream, a GUI's snapshots.
@@ -181,7 +183,7 @@ pub fn run(
 ) -> Result<MonitorReport, LiveError> {
     let clock = Clock::new();
     let started = Instant::now();
-    let mut live = LiveSession::new(&options.profile, options.stamps);
+    let mut live = LiveSession::new(&options.profile, options.stamps).with_history(options.history_s);
     let Some(session) = options.connection.open_until(stop, warn)? else {
         // Stopped before any router answered: nothing came, and the files say so.
         if let Some(path) = &options.csv {

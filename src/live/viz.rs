@@ -21,6 +21,9 @@ use crate::viz::{TASK_TIMELINE, TIMELINE, blueprint, health_colour, series_path}
 pub struct RerunSink {
     rec: RecordingStream,
     layout_sent: bool,
+    /// The first tick's log time: the task timeline counts from it, whatever history the
+    /// session has let go since (its analysis's tick 0 moves on).
+    origin_ns: Option<u64>,
 }
 
 impl RerunSink {
@@ -37,7 +40,7 @@ impl RerunSink {
         } else {
             return Ok(None);
         };
-        Ok(Some(Self { rec, layout_sent: false }))
+        Ok(Some(Self { rec, layout_sent: false, origin_ns: None }))
     }
 
     /// The stream, for whatever else is to be logged to it.
@@ -67,10 +70,11 @@ impl LiveSink for RerunSink {
         let ticks = analysis.ticks();
         let alarm = analysis.profile().health.alarm_below;
         let keys = keys();
+        let origin = *self.origin_ns.get_or_insert(ticks.time_ns(step.ticks.start));
         for k in step.ticks.clone() {
-            let t = ticks.time_ns(k) as i64;
-            self.rec.set_timestamp_nanos_since_epoch(TIMELINE, t);
-            self.rec.set_duration_secs(TASK_TIMELINE, ticks.time_s(k));
+            let t = ticks.time_ns(k);
+            self.rec.set_timestamp_nanos_since_epoch(TIMELINE, t as i64);
+            self.rec.set_duration_secs(TASK_TIMELINE, t.saturating_sub(origin) as f64 / 1e9);
             for key in &keys {
                 if let Some(Some(v)) = key.values(analysis).get(k) {
                     self.rec

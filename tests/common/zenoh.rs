@@ -53,6 +53,7 @@ pub fn loopback_options(port: u16, limit: Duration) -> MonitorOptions {
         record: None,
         csv: None,
         duration: Some(limit),
+        history_s: live::engine::DEFAULT_HISTORY_S,
     }
 }
 
