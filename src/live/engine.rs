@@ -22,6 +22,12 @@
 //! does not fit its topic, a time that runs backwards or a payload too large is counted in
 //! [`Stats`] and reported through a rate-limited warning ([`LiveSession::take_warnings`]).
 //!
+//! A session keeps a bounded history ([`LiveSession::with_history`], an hour by default): once
+//! it holds a quarter more, the oldest ticks are let go and the analysis is computed anew over
+//! those kept. No vital looks back further than [`MIN_HISTORY_S`], so the ticks still to come
+//! get the numbers they would have had; memory stays that of the history, and the grid never
+//! fills, however long the robot runs.
+//!
 //! A GUI polls a session through [`LiveSession::analysis`] (a borrow, between two messages) or
 //! [`LiveSession::snapshot`] (a copy that shares nothing with the session once the session goes
 //! on: the ticks are copied on the session's next step, once per snapshot).
