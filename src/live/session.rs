@@ -3,8 +3,9 @@
 //!
 //! The model. Zenoh calls a subscriber's callback on its own threads; the callback only copies
 //! the key and the payload (refusing a payload over [`MAX_PAYLOAD_BYTES`] without copying it)
-//! into a bounded queue ([`QUEUE`] messages), so that a burst can neither block Zenoh nor grow
-//! memory without bound: past that the sample is dropped and counted ([`Inbox::dropped`]). The
+//! into a bounded queue ([`QUEUE`] messages and [`QUEUE_BYTES`] of payload), so that a burst can
+//! neither block Zenoh nor grow memory without bound: past either the sample is dropped and
+//! counted ([`Inbox::dropped`]). Zenoh itself reassembles no message over [`MAX_MESSAGE_BYTES`]. The
 //! engine's thread takes them in order ([`Inbox::recv_timeout`]) and publishes from there.
 //!
 //! How it connects ([`Mode`]). `rmw_zenoh` runs a router on each host for discovery and
@@ -16,7 +17,8 @@
 //! the router it is told (`--connect`, `tcp/<robot>:7447`, the port `rmw_zenoh`'s router and
 //! `zenoh-bridge-ros2dds` listen on) by default, and a peer that listens on loopback as
 //! `rmw_zenoh`'s nodes do with `--mode peer` (on the robot itself); multicast scouting is off
-//! either way, so that it talks to that router and what it learns from it. Or it is what a Zenoh
+//! either way, and a client has gossip off too, so that it talks to that router alone (a peer
+//! keeps gossip, which is how it reaches the robot's nodes listening on loopback). Or it is what a Zenoh
 //! configuration file says (`--zenoh-config`).
 //!
 //! A router that is not there yet is waited for ([`Connection::open_until`]: the session is
@@ -26,7 +28,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::time::Duration;
 
@@ -38,6 +40,16 @@ use super::engine::MAX_PAYLOAD_BYTES;
 /// Samples the queue between Zenoh and the engine holds at most: at 20× real time the Husky's
 /// five topics make about 6 000 messages a second, so this is a second and a half of that.
 pub const QUEUE: usize = 8192;
+
+/// Payload bytes the queue holds at most, whatever the messages' count: past it a sample is
+/// dropped and counted, as past [`QUEUE`]. 8 192 full-size LaserScans of 100 000 beams (400 kB
+/// each) would be 3 GiB; this is 40 such scans, or a few seconds of the Husky at 20×.
+pub const QUEUE_BYTES: usize = 16 * 1024 * 1024;
+
+/// The largest message Zenoh reassembles for this session (`transport/link/rx/max_message_size`,
+/// 1 GiB by default): twice [`MAX_PAYLOAD_BYTES`], so that a payload just over the limit still
+/// reaches the subscriber to be counted and warned of, and none far over it is ever held.
+pub const MAX_MESSAGE_BYTES: usize = 2 * MAX_PAYLOAD_BYTES;
 
 /// Between two attempts to reach a router that does not answer.
 pub const RETRY: Duration = Duration::from_secs(1);
@@ -94,6 +106,12 @@ impl Connection {
                 let mut c = zenoh::Config::default();
                 c.insert_json5("mode", &format!("\"{}\"", self.mode.name())).map_err(|e| bad("mode", &e))?;
                 c.insert_json5("scouting/multicast/enabled", "false").map_err(|e| bad("scouting", &e))?;
+                // A client talks to the router it is told and nothing else: no gossip, so no
+                // session to an address some other node advertises. A peer keeps gossip, as
+                // rmw_zenoh's nodes do, to reach the robot's nodes on this host directly.
+                if self.mode == Mode::Client {
+                    c.insert_json5("scouting/gossip/enabled", "false").map_err(|e| bad("gossip", &e))?;
+                }
                 let listen = match self.mode {
                     Mode::Peer if self.listen.is_empty() => format!("[\"{PEER_LISTEN}\"]"),
                     _ => "[]".to_owned(),
@@ -115,6 +133,9 @@ impl Connection {
         if !self.listen.is_empty() {
             config.insert_json5("listen/endpoints", &list(&self.listen)).map_err(|e| bad("listen", &e))?;
         }
+        config
+            .insert_json5("transport/link/rx/max_message_size", &MAX_MESSAGE_BYTES.to_string())
+            .map_err(|e| bad("max_message_size", &e))?;
         Ok(config)
     }
 
@@ -182,6 +203,8 @@ pub struct Incoming {
 pub struct Inbox {
     rx: Receiver<Incoming>,
     dropped: Arc<AtomicU64>,
+    /// Payload bytes in the queue ([`QUEUE_BYTES`] at most).
+    queued_bytes: Arc<AtomicUsize>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -190,9 +213,11 @@ impl Inbox {
     pub fn subscribe(session: &zenoh::Session, keys: &[String]) -> Result<Self, LiveError> {
         let (tx, rx) = sync_channel::<Incoming>(QUEUE);
         let dropped = Arc::new(AtomicU64::new(0));
+        let queued_bytes = Arc::new(AtomicUsize::new(0));
         let mut subscribers = Vec::new();
         for key in keys {
             let (tx, dropped): (SyncSender<Incoming>, _) = (tx.clone(), Arc::clone(&dropped));
+            let queued = Arc::clone(&queued_bytes);
             let subscriber = session
                 .declare_subscriber(key.clone())
                 .callback(move |sample| {
@@ -202,8 +227,17 @@ impl Inbox {
                     } else {
                         sample.payload().to_bytes().into_owned()
                     };
+                    // Reserve the bytes first, so that callbacks on several Zenoh threads
+                    // cannot together pass the bound.
+                    let bytes = payload.len();
+                    if queued.fetch_add(bytes, Ordering::AcqRel).saturating_add(bytes) > QUEUE_BYTES {
+                        queued.fetch_sub(bytes, Ordering::AcqRel);
+                        dropped.fetch_add(1, Ordering::Relaxed);
+                        return;
+                    }
                     let incoming = Incoming { key: sample.key_expr().as_str().to_owned(), payload, size };
-                    if let Err(TrySendError::Full(_)) = tx.try_send(incoming) {
+                    if let Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) = tx.try_send(incoming) {
+                        queued.fetch_sub(bytes, Ordering::AcqRel);
                         dropped.fetch_add(1, Ordering::Relaxed);
                     }
                 })
@@ -214,17 +248,22 @@ impl Inbox {
                 })?;
             subscribers.push(subscriber);
         }
-        Ok(Self { rx, dropped, _subscribers: subscribers })
+        Ok(Self { rx, dropped, queued_bytes, _subscribers: subscribers })
     }
 
     /// The next sample, waiting at most `timeout`; `None` when none came.
     pub fn recv_timeout(&self, timeout: Duration) -> Option<Incoming> {
-        self.rx.recv_timeout(timeout).ok()
+        self.rx.recv_timeout(timeout).ok().map(|i| self.taken(i))
     }
 
     /// A sample already waiting, if any.
     pub fn try_recv(&self) -> Option<Incoming> {
-        self.rx.try_recv().ok()
+        self.rx.try_recv().ok().map(|i| self.taken(i))
+    }
+
+    fn taken(&self, incoming: Incoming) -> Incoming {
+        self.queued_bytes.fetch_sub(incoming.payload.len(), Ordering::AcqRel);
+        incoming
     }
 
     /// Samples dropped so far because the queue was full.
@@ -290,4 +329,34 @@ pub fn rmw_attachment(sequence: i64, timestamp_ns: i64, gid: &[u8; 16]) -> Vec<u
     out.push(16);
     out.extend_from_slice(gid);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn connection(mode: Mode) -> Connection {
+        Connection { mode, connect: vec!["tcp/127.0.0.1:7447".into()], listen: Vec::new(), config: None }
+    }
+
+    /// A configuration value as JSON, by its path.
+    fn get(config: &zenoh::Config, key: &str) -> String {
+        config.get_json(key).unwrap_or_else(|e| panic!("{key}: {e}"))
+    }
+
+    #[test]
+    fn a_client_has_no_gossip_and_either_mode_bounds_the_message_size() {
+        let client = connection(Mode::Client).config().expect("client config");
+        assert_eq!(get(&client, "mode"), "\"client\"");
+        assert_eq!(get(&client, "scouting/gossip/enabled"), "false");
+        assert_eq!(get(&client, "scouting/multicast/enabled"), "false");
+        assert_eq!(get(&client, "transport/link/rx/max_message_size"), MAX_MESSAGE_BYTES.to_string());
+        assert_eq!(get(&client, "connect/endpoints"), "[\"tcp/127.0.0.1:7447\"]");
+        let peer = connection(Mode::Peer).config().expect("peer config");
+        assert_eq!(get(&peer, "mode"), "\"peer\"");
+        // Left at Zenoh's default (on).
+        assert_ne!(get(&peer, "scouting/gossip/enabled"), "false");
+        assert_eq!(get(&peer, "listen/endpoints"), format!("[\"{PEER_LISTEN}\"]"));
+        assert_eq!(get(&peer, "transport/link/rx/max_message_size"), MAX_MESSAGE_BYTES.to_string());
+    }
 }
