@@ -108,6 +108,32 @@ fn the_engine_fed_a_recordings_messages_one_by_one_equals_analyze_on_every_sampl
 }
 
 #[test]
+fn a_first_header_stamp_far_ahead_of_the_receive_clock_is_refused_and_the_stream_goes_on() {
+    let all = messages(&sample("nominal"));
+    let mut live = LiveSession::new(&husky(), Stamps::Header);
+    let (topic, ty, t, data) = all.iter().find(|m| m.0 == "/odometry/filtered").expect("odometry");
+    // Stamped a day after it is received, as a robot with a wrong clock would.
+    let mut ahead = data.clone();
+    let sec = i32::from_le_bytes(ahead[4..8].try_into().unwrap()) + 86_400;
+    ahead[4..8].copy_from_slice(&sec.to_le_bytes());
+    let step = live.offer(topic, Some(&keys_type(*ty)), *t, &ahead);
+    assert!(step.ticks.is_empty() && step.messages.is_empty());
+    assert_eq!(live.stats().undecodable, 1);
+    assert!(live.take_warnings().iter().any(|w| w.contains("ahead of the stream's time")));
+    // The stream as recorded then gives its ticks: the grid did not start a day ahead.
+    for (topic, ty, t, data) in &all {
+        live.offer(topic, Some(&keys_type(*ty)), *t, data);
+    }
+    live.finish();
+    assert!(live.analysis().ticks().len() >= 40, "{}", live.analysis().ticks().len());
+    // A first stamp behind the receive clock (simulated time from 0) is taken.
+    let mut sim = LiveSession::new(&husky(), Stamps::Header);
+    sim.offer(topic, Some(&keys_type(*ty)), *t + 86_400_000_000_000, data);
+    sim.finish();
+    assert_eq!((sim.stats().undecodable, sim.stats().used), (0, 1));
+}
+
+#[test]
 fn a_header_stamp_far_ahead_is_refused_rather_than_leapt_to() {
     let all = messages(&sample("nominal"));
     let mut live = LiveSession::new(&husky(), Stamps::Header);

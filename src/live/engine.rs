@@ -389,10 +389,13 @@ impl LiveSession {
             Stamps::Header => match header_stamp_ns(payload) {
                 // A stamp far ahead of the stream's time (a corrupt stamp, a clock jump) would
                 // make the grid leap over it, ticks by the thousand: it is refused instead.
+                // The first message has no stream time to compare with: its stamp is held to
+                // the receive clock instead, ahead of which a robot's clock has no reason to be
+                // (behind it is fine: simulated time starts at 0).
                 Some(t)
-                    if self
-                        .offset_ns
-                        .is_some_and(|o| t as i128 > receive_ns as i128 - o + MAX_AHEAD_NS as i128) =>
+                    if self.offset_ns.map_or(t > receive_ns.saturating_add(MAX_AHEAD_NS), |o| {
+                        t as i128 > receive_ns as i128 - o + MAX_AHEAD_NS as i128
+                    }) =>
                 {
                     self.stats.undecodable += 1;
                     self.warnings.warn(WarnKind::NoStamp, Some(index), receive_ns, || {

@@ -236,7 +236,8 @@ impl Inbox {
                         return;
                     }
                     let incoming = Incoming { key: sample.key_expr().as_str().to_owned(), payload, size };
-                    if let Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) = tx.try_send(incoming) {
+                    if let Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) = tx.try_send(incoming)
+                    {
                         queued.fetch_sub(bytes, Ordering::AcqRel);
                         dropped.fetch_add(1, Ordering::Relaxed);
                     }
