@@ -400,6 +400,20 @@ fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
 }
 
 #[test]
+fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator() {
+    let _one = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = cases::mcap_huge_scans(dir.path(), 10_000_000);
+    // The range image (the default), then the Cartesian image at the largest side a profile
+    // may ask (10 000 px: a 12.5 MB bitmap, not a 100-million-pixel image).
+    let r = analyze(&path);
+    assert_bounded("10 M beams, range image", &r, 0, &["laser_noise"]);
+    let profile = cases::profile_largest_image(dir.path());
+    let r = run(&[os("analyze"), path.as_os_str(), os("--profile"), profile.as_os_str()], &[]);
+    assert_bounded("10 M beams, 10 000 px Cartesian image", &r, 0, &["laser_noise"]);
+}
+
+#[test]
 fn an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept() {
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();

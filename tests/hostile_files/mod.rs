@@ -588,3 +588,39 @@ pub fn profile_rate(dir: &Path) -> PathBuf {
     assert!(text.contains("1.0e-300"));
     write(dir.join("slow.yaml"), text.as_bytes())
 }
+
+/// 20 s of odometry and, at 5, 10 and 15 s, a LaserScan of `beams` beams (ranges 1–6 m in a
+/// repeating pattern, so that the file compresses): what a profile's largest image and a
+/// sensor claiming millions of beams make of the laser vital.
+pub fn mcap_huge_scans(dir: &Path, beams: usize) -> PathBuf {
+    let mut msgs = drive(ODOM, T0_NS, 20);
+    for s in [5u64, 10, 15] {
+        let t = T0_NS + s * 1_000_000_000;
+        let ranges: Vec<f32> = (0..beams).map(|i| 1.0 + (i % 100) as f32 * 0.05).collect();
+        let scan = build::scan(Cdr::header(t, 0), 3.14, ranges);
+        msgs.push(Cdr::message("/front/scan", RosType::LaserScan, t, &scan));
+    }
+    msgs.sort_by_key(|m| m.t_ns);
+    let path = dir.join("huge_scans.mcap");
+    let options = mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd));
+    robot_vitals::testkit::mcap::write_file(
+        &path,
+        options,
+        robot_vitals::recording::Encoding::Cdr,
+        Schema::Real,
+        &msgs,
+    )
+    .expect("write the huge scans");
+    path
+}
+
+/// The husky profile with the laser vital's Cartesian image at its largest (`image_size_px:
+/// 10000`).
+pub fn profile_largest_image(dir: &Path) -> PathBuf {
+    let text = robot_vitals::profile::BUILT_IN[0]
+        .1
+        .replacen("range_image: true ", "range_image: false", 1)
+        .replacen("image_size_px: 600 ", "image_size_px: 10000 ", 1);
+    assert!(text.contains("range_image: false") && text.contains("image_size_px: 10000"), "{text}");
+    write(dir.join("largest_image.yaml"), text.as_bytes())
+}
