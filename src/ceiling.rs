@@ -195,6 +195,33 @@ fn event_range(vital: &dyn Vital, profile: &Profile, sensors: &Sensors) -> Optio
     Some(range)
 }
 
+/// The largest laser `b` taken for one on the Cartesian σ's scale (the authors' 1, fitted ones
+/// 0.7–1): a clean scan's range-image σ² is 0–6 grey levels², so such a b under the range image
+/// alarms on clean scans.
+pub const CARTESIAN_B_AT_MOST: f64 = 2.0;
+
+/// A warning for a profile that leaves `vitals.laser_noise.range_image` unset with a `b` on the
+/// Cartesian σ's scale: written before the range image became the default (docs/vitals.md §5),
+/// it now gets the range image, for which that b sits among a clean scan's σ². `None` when the
+/// key is set, the vital is off, or b is on the range image's scale.
+pub fn unset_laser_estimator(profile: &Profile) -> Option<String> {
+    let settings = profile.vitals.get("laser_noise")?;
+    if !settings.enabled || settings.params.contains_key("range_image") {
+        return None;
+    }
+    let vital = vitals::by_id("laser_noise")?;
+    let b = profile.param_value(vital, "b");
+    (b <= CARTESIAN_B_AT_MOST).then(|| {
+        format!(
+            "vitals.laser_noise.range_image is not set, so the laser vital is the range image's σ² (the default), \
+             but its b = {} is on the scale of the Cartesian image's σ (the authors' 1): a clean scan's σ² is about \
+             0–6, so it would alarm on clean scans; set range_image: false to keep the Cartesian σ, or refit b \
+             (docs/vitals.md §5)",
+            fmt_num(b)
+        )
+    })
+}
+
 /// Every enabled vital of `profile` whose alarm is out of reach with `sensors`.
 pub fn warnings(profile: &Profile, sensors: &Sensors) -> Vec<Unreachable> {
     registry()
@@ -401,6 +428,37 @@ mod tests {
         // Without normalising, goal progress has no bound.
         set(&mut p, "goal_progress", "normalise", 0.0);
         assert!(!warnings(&p, &beams(541)).iter().any(|u| u.vital == "goal_progress"));
+    }
+
+    #[test]
+    fn a_profile_without_the_laser_estimator_and_with_a_sigma_b_is_warned_of() {
+        let mut p = profile("husky");
+        // The shipped profile sets it.
+        assert_eq!(unset_laser_estimator(&p), None);
+        let laser = p.vitals.get_mut("laser_noise").expect("laser settings");
+        laser.params.shift_remove("range_image");
+        set(&mut p, "laser_noise", "b", 1.0);
+        let w = unset_laser_estimator(&p).expect("a warning");
+        assert!(w.contains("range_image: false") && w.contains("b = 1"), "{w}");
+        // A b on the range image's scale, or the key set, or the vital off: nothing to say.
+        set(&mut p, "laser_noise", "b", 6.914);
+        assert_eq!(unset_laser_estimator(&p), None);
+        set(&mut p, "laser_noise", "b", 1.0);
+        set(&mut p, "laser_noise", "range_image", 0.0);
+        assert_eq!(unset_laser_estimator(&p), None);
+        p.vitals.get_mut("laser_noise").expect("laser settings").params.shift_remove("range_image");
+        p.vitals.get_mut("laser_noise").expect("laser settings").enabled = false;
+        assert_eq!(unset_laser_estimator(&p), None);
+        // As read from a file written before the key existed.
+        let old = crate::profile::BUILT_IN[0]
+            .1
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("range_image:"))
+            .map(|l| if l.trim_start().starts_with("b: 6.914") { "    b: 1.0" } else { l })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let old = Profile::from_yaml(&old, std::path::Path::new("old.yaml")).expect("loads");
+        assert!(unset_laser_estimator(&old).is_some());
     }
 
     #[test]

@@ -295,6 +295,9 @@ pub fn fraction_on(bar: &indicatif::ProgressBar) -> impl FnMut(f64) + '_ {
 pub fn load_profile(spec: &str, topics: &[TopicOverride], files: &[PathBuf]) -> Result<(Profile, String)> {
     let (mut profile, path) = Profile::load(spec)?;
     let source = path.map(|p| p.display().to_string()).unwrap_or_else(|| format!("built-in {spec}"));
+    if let Some(w) = crate::ceiling::unset_laser_estimator(&profile) {
+        eprintln!("warning: {source}: {w}");
+    }
     let with = apply_topics(&mut profile, topics, files)?;
     Ok((profile, source + &with))
 }
