@@ -173,3 +173,40 @@ fn outputs_written_elsewhere_leave_no_temporary_file() {
     names.sort();
     assert_eq!(names, ["b.csv", "b.png", "v.csv", "v.json", "v.mcap"]);
 }
+
+/// The arguments as `run` takes them.
+#[cfg(feature = "live")]
+fn refs(a: &[std::ffi::OsString]) -> Vec<&OsStr> {
+    a.iter().map(|s| s.as_os_str()).collect()
+}
+
+#[cfg(feature = "live")]
+#[test]
+fn monitor_refuses_to_record_over_its_profile_and_two_outputs_in_one_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = dir.path().join("husky.yaml");
+    std::fs::write(&profile, robot_vitals::profile::BUILT_IN[0].1).unwrap();
+    // No router is asked for: the refusal comes before the session opens.
+    let args = |record: &Path, out: &Path| -> Vec<std::ffi::OsString> {
+        let mut a: Vec<std::ffi::OsString> = ["monitor", "--profile"].map(Into::into).to_vec();
+        a.push(profile.clone().into());
+        a.extend(["--connect", "tcp/127.0.0.1:9", "--duration", "1", "--record"].map(Into::into));
+        a.push(record.into());
+        a.push("--out".into());
+        a.push(out.into());
+        a
+    };
+    // The profile is the input: a recording over it, and a CSV over it, are refused.
+    let csv = dir.path().join("session.csv");
+    refused(dir.path(), &refs(&args(&profile, &csv)), &profile);
+    let profile_csv = dir.path().join("husky.csv");
+    std::fs::copy(&profile, &profile_csv).unwrap();
+    std::fs::remove_file(&profile).unwrap();
+    std::fs::hard_link(&profile_csv, &profile).unwrap();
+    refused(dir.path(), &refs(&args(&dir.path().join("session.mcap"), &profile_csv)), &profile_csv);
+    // Two outputs in one file: refused too, before anything is written.
+    let same = dir.path().join("both.csv");
+    let (code, _, stderr) = run(&refs(&args(&same, &same)));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("two outputs") && !same.exists(), "{stderr}");
+}
