@@ -240,9 +240,17 @@ fn a_new_goal_tolerance_resends_every_series_cut_at_the_new_end() {
     let mut s = session(dir.path());
     let end_before = s.tuner.analysis().end();
     assert!(end_before.reached, "the session's drive should reach its goal");
-    // A wider tolerance reaches the goal earlier: the analysis ends at another tick.
+    // A wider tolerance reaches the goal earlier: the analysis ends at another tick. The
+    // tolerance also says which goal messages are one goal (the sampler merges those within
+    // it), so the recording is read again, in the background.
     s.tuner.profile.task.goal_tolerance = 3.0;
-    s.tuner.apply(&mut s.viewer).unwrap();
+    let applied = s.tuner.apply(&mut s.viewer).unwrap();
+    assert_eq!(applied, robot_vitals::app::tuner::Applied::Resampling);
+    let started = Instant::now();
+    while !s.tuner.poll(&mut s.viewer).unwrap() {
+        assert!(started.elapsed().as_secs() < 60, "the re-read never finished");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let a = s.tuner.analysis();
     assert!(a.len() < end_before.ticks, "{} → {} ticks", end_before.ticks, a.len());
     for (i, vital) in vitals::registry().iter().enumerate() {
