@@ -74,7 +74,7 @@ fn robot_at(t_s: f64) -> (f64, [f64; 2]) {
     let driven = ((into - if hour_into >= 600.0 && hour_into < 600.0 + LEG_S as f64 { held_s } else { 0.0 })
         * SPEED_M_PER_S)
         .clamp(0.0, 30.0);
-    let (from, to) = if leg as u64 % 2 == 0 { (0.0, 30.0) } else { (30.0, 0.0) };
+    let (from, to) = if (leg as u64).is_multiple_of(2) { (0.0, 30.0) } else { (30.0, 0.0) };
     let x = if to > from { from + driven } else { from - driven };
     (x, [to, 0.0])
 }
@@ -86,13 +86,13 @@ fn messages(t_ns: u64, dt_s: f64, out: &mut Vec<(&'static str, &'static str, u64
     let t_s = (t_ns - T0_NS) as f64 / 1e9;
     let (x, goal) = robot_at(t_s);
     let period_ns = (dt_s * 1e9) as u64;
-    if t_ns == T0_NS || ((t_ns - T0_NS) / period_ns) % ((LEG_S as f64 / dt_s) as u64) == 0 {
+    if t_ns == T0_NS || ((t_ns - T0_NS) / period_ns).is_multiple_of((LEG_S as f64 / dt_s) as u64) {
         let g = build::pose_stamped(Cdr::header(t_ns, 0), goal[0], goal[1], 0.0);
         out.push(("/move_base_simple/goal", "geometry_msgs/msg/PoseStamped", t_ns, encode_cdr(&g)));
     }
     for half in [period_ns / 2, period_ns] {
         let t = t_ns - period_ns + half;
-        let bump = if (t / 1_000_000) % 7 == 0 { 0.3 } else { 0.0 };
+        let bump = if (t / 1_000_000).is_multiple_of(7) { 0.3 } else { 0.0 };
         let imu = build::imu(Cdr::header(t, 0), 9.81 + bump);
         out.push(("/imu/data", "sensor_msgs/msg/Imu", t, encode_cdr(&imu)));
     }

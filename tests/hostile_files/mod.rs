@@ -597,7 +597,7 @@ pub fn mcap_huge_scans(dir: &Path, beams: usize) -> PathBuf {
     for s in [5u64, 10, 15] {
         let t = T0_NS + s * 1_000_000_000;
         let ranges: Vec<f32> = (0..beams).map(|i| 1.0 + (i % 100) as f32 * 0.05).collect();
-        let scan = build::scan(Cdr::header(t, 0), 3.14, ranges);
+        let scan = build::scan(Cdr::header(t, 0), std::f32::consts::PI, ranges);
         msgs.push(Cdr::message("/front/scan", RosType::LaserScan, t, &scan));
     }
     msgs.sort_by_key(|m| m.t_ns);
