@@ -137,13 +137,41 @@ fn one() -> f64 {
 }
 
 /// A parameter value: a number, or a flag.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum ParamValue {
     /// On or off.
     Flag(bool),
     /// A number.
     Number(f64),
+}
+
+// By hand rather than `untagged`, whose error ("data did not match any variant of untagged enum
+// ParamValue") says neither what was found nor what would do: a YAML `10000# comment` (no space
+// before the `#`) is a string, and the message should say so.
+impl<'de> Deserialize<'de> for ParamValue {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = ParamValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, or true/false for a flag")
+            }
+            fn visit_bool<E>(self, v: bool) -> Result<ParamValue, E> {
+                Ok(ParamValue::Flag(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Number(v as f64))
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Number(v))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 impl ParamValue {

@@ -613,6 +613,19 @@ mod tests {
     }
 
     #[test]
+    fn a_parameter_that_is_not_a_number_says_what_was_found_and_what_would_do() {
+        // No space before the `#`: YAML reads the value and the comment as one string.
+        let text = husky_text().replacen("image_size_px: 600 ", "image_size_px: 10000", 1);
+        let err = Profile::from_yaml(&text, Path::new("x.yaml")).unwrap_err().to_string();
+        assert!(err.contains("laser_noise") && err.contains("a number, or true/false"), "{err}");
+        assert!(err.contains("10000#"), "{err}");
+        // Integers, reals and flags all load.
+        let text = husky_text().replacen("image_size_px: 600 ", "image_size_px: 601 ", 1);
+        let p = Profile::from_yaml(&text, Path::new("x.yaml")).expect("loads");
+        assert_eq!(p.param_value(crate::vitals::by_id("laser_noise").unwrap(), "image_size_px"), 601.0);
+    }
+
+    #[test]
     fn an_unknown_vital_parameter_is_refused_with_its_path() {
         let text = husky_text().replace("    stall_speed_m_per_s:", "    bogus: 1\n    stall_speed_m_per_s:");
         let err = Profile::from_yaml(&text, Path::new("x.yaml")).unwrap_err().to_string();
