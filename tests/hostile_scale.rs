@@ -401,6 +401,12 @@ fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
 
 #[test]
 fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator() {
+    // The bounds are the release binary's; unoptimised, 30 million beams take longer
+    // than 20 s to decode alone.
+    if cfg!(debug_assertions) {
+        eprintln!("skipped: a debug build; the bounds are measured with `cargo test --release`");
+        return;
+    }
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_huge_scans(dir.path(), 10_000_000);

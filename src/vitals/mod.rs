@@ -248,8 +248,21 @@ impl<'a> Context<'a> {
 
     /// The value of parameter `key`: the profile's, else its default (NaN for a key the vital
     /// does not have).
+    ///
+    /// A key the vital's [`ParamSpec`] table does not list is a misspelling in code, never
+    /// input (a profile's keys are checked against the table when it loads), and its NaN would
+    /// pass silently through every comparison: in the test build (`testkit`, which the
+    /// integration tests turn on) it panics instead, so that any test running the vital finds it.
     pub fn param(&self, key: &str) -> f64 {
-        self.specs.iter().position(|s| s.key == key).map_or(f64::NAN, |i| self.values[i])
+        match self.specs.iter().position(|s| s.key == key) {
+            Some(i) => self.values[i],
+            None => {
+                #[cfg(any(test, feature = "testkit"))]
+                panic!("a vital reads the parameter `{key}`, which its ParamSpec table does not list");
+                #[cfg(not(any(test, feature = "testkit")))]
+                f64::NAN
+            }
+        }
     }
 
     /// A flag parameter.
@@ -389,6 +402,31 @@ pub(crate) fn finite(value: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[should_panic(expected = "ParamSpec table does not list")]
+    fn a_parameter_key_no_spec_lists_is_caught_in_the_test_build() {
+        let profile = crate::profile::Profile::built_in("husky").expect("husky");
+        let vital = by_id("velocity").expect("velocity");
+        let _ = profile.context(vital, 1.0).param("stall_speed");
+    }
+
+    #[test]
+    fn every_key_a_vital_reads_is_in_its_table() {
+        // Each vital's stages on a drive with every input: a key missing from a table panics.
+        let profile = crate::profile::Profile::built_in("husky").expect("husky");
+        let ticks = crate::testkit::ticks::patrol(60.0, 1.0, 0.5, Some((20.0, 30.0)), 1);
+        for vital in registry() {
+            let ctx = profile.context(*vital, ticks.dt_s);
+            let signal = vital.signal(&ctx, &ticks);
+            let event = vital.event(&ctx, &signal);
+            let p: Vec<Option<f64>> = event.iter().map(|e| e.map(|e| vital.p_suffering(&ctx, e))).collect();
+            assert_eq!(p.len(), ticks.len(), "{}", vital.id());
+            for spec in vital.params() {
+                assert!(!ctx.param(spec.key).is_nan(), "{}.{}", vital.id(), spec.key);
+            }
+        }
+    }
 
     #[test]
     fn logistic_is_one_half_at_b_and_follows_the_sign_of_a() {
