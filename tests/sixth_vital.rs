@@ -283,17 +283,22 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
     let before = harness.state().0.analysis().vital(spin_index()).p.to_vec();
     harness.get_by_role_and_label(Role::SpinButton, "spin b").focus();
     harness.run();
-    // A value that does not start with 0: after a leading "0" is typed the field loses its
-    // focus in this harness (the value 0 is applied, and the rest of the typing goes nowhere),
-    // which the notes record as a panel defect to look into.
-    for c in "2.5".chars() {
+    // Typed a key at a time, as a user types: at the first keystroke b = 0, under which the
+    // spin vital alarms on every tick and an adverse event appears above in the panel; the
+    // field keeps its focus for the rest of the number (it did not, before each section had
+    // an id scope of its own).
+    for c in "0.2".chars() {
         harness.get_by_role_and_label(Role::SpinButton, "spin b").type_text(&c.to_string());
         harness.run();
+        if c == '0' {
+            assert!(!harness.state().0.analysis().adverse_events().is_empty(), "b = 0 raises an alarm");
+        }
+        assert!(harness.get_by_role_and_label(Role::SpinButton, "spin b").is_focused(), "after {c:?}");
     }
     harness.key_press(egui::Key::Enter);
     harness.run();
     let (tuner, _, sent) = harness.state();
-    assert_eq!(tuner.profile.param_value(&Spin, "b"), 2.5);
+    assert_eq!(tuner.profile.param_value(&Spin, "b"), 0.2);
     assert_ne!(tuner.analysis().vital(spin_index()).p, before.as_slice());
     assert!(sent.0.contains(&"vitals/spin/p_suffering".to_owned()), "{:?}", sent.0);
 }

@@ -95,10 +95,15 @@ pub fn show(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState) -> Vec
         ui.separator();
         profile_section(ui, tuner, state, &mut actions);
         ui.separator();
-        health_section(ui, tuner, &mut actions);
+        // Each section in an id scope of its own, and every list whose length the analysis
+        // decides (adverse events, ceiling warnings) in one too: a widget's automatic id counts
+        // the widgets before it, so a list growing above a field being typed into gave the
+        // field a new id, and its focus was lost after the first keystroke that grew the list
+        // (typing 0.2 where b = 0 raises an alarm).
+        ui.push_id("health section", |ui| health_section(ui, tuner, &mut actions));
         for (i, vital) in registry().iter().enumerate() {
             ui.separator();
-            vital_section(ui, tuner, i, *vital, &mut actions);
+            ui.push_id(("vital section", vital.id()), |ui| vital_section(ui, tuner, i, *vital, &mut actions));
         }
     });
     actions
@@ -416,19 +421,21 @@ fn health_section(ui: &mut egui::Ui, tuner: &mut Tuner, actions: &mut Vec<Action
     let change = s.adverse_events.len() as i64 - b.adverse_events.len() as i64;
     let moved = if change != 0 { format!(" ({change:+} since loaded)") } else { String::new() };
     ui.label(format!("{} adverse event(s){moved}", s.adverse_events.len()));
-    for e in &s.adverse_events {
-        let text = format!(
-            "{:.1}–{:.1} s  H {}  {}  ({})",
-            e.start_s,
-            e.end_s,
-            e.lowest_health_text(2),
-            e.dominant_vital.as_deref().unwrap_or("—"),
-            e.rules_text()
-        );
-        if ui.link(text).on_hover_text("move the time cursor here").clicked() {
-            actions.push(Action::Seek(e.start_s));
+    ui.push_id("adverse events", |ui| {
+        for e in &s.adverse_events {
+            let text = format!(
+                "{:.1}–{:.1} s  H {}  {}  ({})",
+                e.start_s,
+                e.end_s,
+                e.lowest_health_text(2),
+                e.dominant_vital.as_deref().unwrap_or("—"),
+                e.rules_text()
+            );
+            if ui.link(text).on_hover_text("move the time cursor here").clicked() {
+                actions.push(Action::Seek(e.start_s));
+            }
         }
-    }
+    });
 }
 
 fn vital_section(
@@ -447,9 +454,11 @@ fn vital_section(
         }
         // The constants the sensors put out of the alarm's reach (src/ceiling.rs), as
         // `inspect` and `analyze` warn of them.
-        for w in crate::ceiling::for_analysis(tuner.analysis()).iter().filter(|w| w.vital == id) {
-            ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("⚠ {w}"));
-        }
+        ui.push_id("ceiling warnings", |ui| {
+            for w in crate::ceiling::for_analysis(tuner.analysis()).iter().filter(|w| w.vital == id) {
+                ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("⚠ {w}"));
+            }
+        });
         let settings = tuner.profile.vitals.entry(id.to_owned()).or_default();
         let before = settings.clone();
         ui.horizontal(|ui| {
