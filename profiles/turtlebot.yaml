@@ -84,7 +84,7 @@ vitals:
   laser_noise:  # laser noise σ_noise (the Cartesian image)
     enabled: true
     weight: 1
-    range_image: false  # default true, paper §III-E; here the authors' code's σ of the returns drawn around the robot, for which a and b below were fitted (scripts/fit_turtlebot.sh); the range image is not yet fitted on the Burger
+    range_image: false  # default true, paper §III-E; here the authors' code's σ of the returns drawn around the robot, which held out better on the Burger than the range image (docs/vitals.md §5); a and b below were fitted for it (scripts/fit_turtlebot.sh)
     image_size_px: 600  # px; default 600, authors' code; the scan is drawn into a square image of this side, the robot at its centre (§III-E)
     px_per_m: 80  # px/m; default 40, authors' code; image scale (§III-E); returns beyond the image edge are not drawn
     a: 73.59  # default 5, paper §III-E; sigmoid steepness (§III-E)
