@@ -74,9 +74,16 @@ pub(super) fn batch(args: BatchArgs, topics: &[TopicOverride]) -> Result<()> {
 
 /// `ROBOT_VITALS_TEST_KILL_AFTER=K`: a shard aborts the process once K recordings have been
 /// analysed and written, as a pod killed mid-way would. For the tests of resumption only
-/// (tests/fleet.rs); nothing else reads it.
+/// (tests/fleet.rs), so only in the test build (`testkit`): the product does not read it.
+#[cfg(feature = "testkit")]
 pub(super) fn kill_after() -> Option<usize> {
     std::env::var("ROBOT_VITALS_TEST_KILL_AFTER").ok()?.parse().ok()
+}
+
+/// The product has no fault injection.
+#[cfg(not(feature = "testkit"))]
+pub(super) fn kill_after() -> Option<usize> {
+    None
 }
 
 /// Prints what an unsharded `batch` prints for `result`, writes its CSV and plot.
