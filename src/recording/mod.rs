@@ -13,7 +13,8 @@
 //!
 //! The parts: [`mcap`], [`db3`] and [`bag`] are the container readers (the first two on the
 //! bounded reads they share in `bounded`), and `rosbag2` reads a rosbag2 directory's
-//! `metadata.yaml` and hands the directory to the reader of its storage; each delivers
+//! `metadata.yaml` and says its storage, by which [`open`] hands the directory to a reader
+//! (`rosbag2` imports neither reader; both use it for the metadata); each delivers
 //! [`RawMessage`]s, which [`messages`] decodes into [`Decoded`] values for the sampler.
 //! [`budget`] states every bound the readers keep against a hostile file (memory, chunks,
 //! topics, temporary disk), and [`files`] which files they open: regular files only, a
@@ -260,7 +261,10 @@ pub trait Recording: Send {
 pub fn open(path: &Path) -> Result<Box<dyn Recording>, RecordingError> {
     let meta = std::fs::metadata(path).map_err(|e| RecordingError::io(path, e))?;
     if meta.is_dir() {
-        return rosbag2::open_dir(path);
+        return Ok(match rosbag2::storage(path)? {
+            rosbag2::Storage::Sqlite3 => Box::new(db3::Db3Recording::open_rosbag2(path)?),
+            rosbag2::Storage::Mcap => Box::new(mcap::McapRecording::open_rosbag2(path)?),
+        });
     }
     let mut magic = [0u8; 16];
     let n = {

@@ -19,10 +19,10 @@ use std::collections::HashSet;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
+use super::RecordingError;
 use super::budget::MAX_METADATA_BYTES;
 pub(crate) use super::files::files_with_extension;
 use super::files::{FileId, inside, open_regular};
-use super::{Recording, RecordingError, db3, mcap};
 
 /// What a rosbag2 directory's `metadata.yaml` says about its storage.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -97,29 +97,42 @@ pub(crate) fn parse(yaml: &serde_yaml::Value) -> Metadata {
     }
 }
 
-/// Opens a rosbag2 directory with the reader of its storage.
-pub(crate) fn open_dir(dir: &Path) -> Result<Box<dyn Recording>, RecordingError> {
+/// The storage of a rosbag2 directory, which says which reader opens it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Storage {
+    /// `storage_identifier: sqlite3`: `.db3` files.
+    Sqlite3,
+    /// `storage_identifier: mcap`: `.mcap` files.
+    Mcap,
+}
+
+/// Whether `path` is named as a rosbag2 SQLite file (`.db3`, or `.db3.zstd` compressed).
+pub(crate) fn is_db3_name(path: &Path) -> bool {
+    let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    name.ends_with(".db3") || name.ends_with(".db3.zstd")
+}
+
+/// The storage of the rosbag2 directory `dir`: its `metadata.yaml`'s `storage_identifier`, or,
+/// where it names none, what its files are (MCAP first, as rosbag2 has written since Iron).
+/// The readers are dispatched in [`super::open`], so that this module, which both readers use
+/// for the metadata, imports neither.
+pub(crate) fn storage(dir: &Path) -> Result<Storage, RecordingError> {
     let metadata = read_metadata(dir)?;
     match metadata.as_ref().and_then(|m| m.storage.as_deref()) {
-        Some("sqlite3") => Ok(Box::new(db3::Db3Recording::open_rosbag2(dir)?)),
-        Some("mcap") => Ok(Box::new(mcap::McapRecording::open_rosbag2(dir)?)),
+        Some("sqlite3") => Ok(Storage::Sqlite3),
+        Some("mcap") => Ok(Storage::Mcap),
         Some(other) => Err(RecordingError::NotARecording {
             path: dir.to_owned(),
             reason: format!("rosbag2 storage `{other}` is not read (mcap and sqlite3 are)"),
         }),
-        // No storage named: the files say which. MCAP first, as rosbag2 has written since Iron.
         None => {
             let listed = metadata.as_ref().map(|m| m.listed.as_slice()).unwrap_or_default();
             let is_db3 = if listed.is_empty() {
                 files_with_extension(dir, "mcap")?.is_empty() && !files_with_extension(dir, "db3")?.is_empty()
             } else {
-                listed.iter().all(|p| db3::is_db3_name(Path::new(p)))
+                listed.iter().all(|p| is_db3_name(Path::new(p)))
             };
-            if is_db3 {
-                Ok(Box::new(db3::Db3Recording::open_rosbag2(dir)?))
-            } else {
-                Ok(Box::new(mcap::McapRecording::open_rosbag2(dir)?))
-            }
+            Ok(if is_db3 { Storage::Sqlite3 } else { Storage::Mcap })
         }
     }
 }

@@ -15,11 +15,7 @@ use super::robot;
 use super::sensors;
 use super::world::Arena;
 
-/// How much smaller the TurtleBot's world is than the Husky's: every distance of the hall,
-/// the lane's clearances, the floor cells and the planner's slow-down distances. 0.4 puts the
-/// lane 0.5 m from the wall and the boxes (the Husky's 1.25 m), well inside the LDS's 3.5 m,
-/// and the goal 7.8 m from the start.
-pub const TURTLEBOT_SCALE: f64 = 0.4;
+pub use super::world::TURTLEBOT_SCALE;
 
 /// Which robot a simulation drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, clap::ValueEnum)]

@@ -7,6 +7,13 @@
 use rand::seq::SliceRandom as _;
 use rand_chacha::ChaCha8Rng;
 
+/// How much smaller the TurtleBot's world is than the Husky's: every distance of the hall,
+/// the lane's clearances, the floor cells and the planner's slow-down distances (the world owns
+/// the number; `platform` scales the TurtleBot's planner by it). 0.4 puts the lane 0.5 m from
+/// the wall and the boxes (the Husky's 1.25 m), well inside the LDS's 3.5 m, and the goal 7.8 m
+/// from the start.
+pub const TURTLEBOT_SCALE: f64 = 0.4;
+
 /// An axis-aligned box obstacle (a crate, a cabinet), metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Block {
@@ -76,12 +83,12 @@ impl Arena {
     }
 
     /// The TurtleBot's hall: [`Arena::hall`] with every distance scaled by
-    /// [`TURTLEBOT_SCALE`](super::platform::TURTLEBOT_SCALE): 9.6 m × 3.2 m, the lane 0.5 m from
+    /// [`TURTLEBOT_SCALE`]: 9.6 m × 3.2 m, the lane 0.5 m from
     /// the south wall and the boxes, the north wall 2.7 m from it (inside the LDS-01's 3.5 m),
     /// 7.8 m from start to goal, floor cells of 0.8 m. At 0.4 × the Husky's speed a run takes the
     /// Husky's time, and the laser sees its hall at its own scale as the Husky sees its own.
     pub fn small_hall() -> Self {
-        Self::hall().scaled(super::platform::TURTLEBOT_SCALE)
+        Self::hall().scaled(TURTLEBOT_SCALE)
     }
 
     /// This arena with every distance multiplied by `factor`.

@@ -45,12 +45,6 @@ use super::{
     Format, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic, Warning, same_topic,
 };
 
-/// Whether `path` is named as a rosbag2 SQLite file (`.db3`, or `.db3.zstd` compressed).
-pub(crate) fn is_db3_name(path: &Path) -> bool {
-    let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    name.ends_with(".db3") || name.ends_with(".db3.zstd")
-}
-
 /// A `.db3` file, or a rosbag2 directory of them, ready to stream.
 pub struct Db3Recording {
     info: RecordingInfo,
