@@ -16,7 +16,9 @@
 //!   [`recording::RawMessage`]s; its `messages` module decodes
 //!   the few types the vitals read into a [`recording::Decoded`].
 //! - [`settings`] holds the profile's settings as plain data; [`profile`] reads, checks and
-//!   writes them (YAML), with one table of the non-vital settings ([`profile::SETTINGS`]).
+//!   writes them (YAML), with one table of the non-vital settings ([`profile::SETTINGS`]);
+//!   [`mapping`] fits a profile's topics to a recording's (the `--topic` overrides, and the
+//!   topics `inspect` suggests).
 //! - [`sampling`] turns the message stream into the sampled inputs on the tick grid, zero-order
 //!   held: an [`inputs::Ticks`]. [`inputs`] holds that type with [`inputs::Input`] (a role a
 //!   topic fills) and [`inputs::InputStatus`], so that neither the vitals nor the profile depend
@@ -59,12 +61,14 @@
 //!   session (`app::tuner::Tuner`, one run or an [`experiment`]) that knows nothing of egui.
 //! - `live` (feature `live`) is `robot-vitals monitor`: the profile's topics subscribed over
 //!   Zenoh (`rmw_zenoh` or `zenoh-bridge-ros2dds` keys), sampled and analysed tick by tick as
-//!   they arrive ([`analysis::Analysis::extend`]), the health published back as
-//!   `/diagnostics` and `/robot_vitals/health`, the messages recorded as MCAP. With both
+//!   they arrive ([`analysis::Analysis::extend`]) over a bounded history, the health published
+//!   back as `/diagnostics`, `/robot_vitals/health` and `/robot_vitals/alarm`, the messages
+//!   recorded as MCAP. With both
 //!   features, `tune --live` runs the monitor on a thread (`app::live`) and the tuner retunes
 //!   its snapshots ([`live::Snapshots`]): an `Analysis` crosses, nothing else.
-//! - [`cli`] is the command line: it loads what a command needs (with its progress bar) and
-//!   hands it to the part that does the work; `main.rs` only calls it.
+//! - [`cli`] is the command line, one file per command over a thin parser: it loads what a
+//!   command needs (with its progress bar) and hands it to the part that does the work;
+//!   `main.rs` only calls it.
 //!
 //! No module imports one that imports it back: the arrows above are the only direction.
 
