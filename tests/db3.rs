@@ -102,10 +102,10 @@ fn python_with_rosbags() -> Option<std::ffi::OsString> {
     match Command::new(&python).args(["-c", "import rosbags.rosbag2"]).output() {
         Ok(out) if out.status.success() => Some(python),
         _ => {
-            eprintln!(
-                "skipping: no Python with the rosbags library ({}; pip install rosbags)",
+            robot_vitals::testkit::missing_tool(&format!(
+                "no Python with the rosbags library ({}; pip install rosbags)",
                 python.to_string_lossy()
-            );
+            ));
             None
         }
     }

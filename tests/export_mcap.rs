@@ -625,9 +625,9 @@ with open(sys.argv[1], "rb") as f:
 #[test]
 fn the_official_python_ros2_decoder_reads_every_message_as_the_csv_says() {
     let Some(python) = python_with_mcap() else {
-        eprintln!(
-            "skipping the Python decoder check: no venv with `mcap` and `mcap-ros2-support` \
-             (pip install mcap mcap-ros2-support into ~/.cache/robot-vitals/venv; .ci/run does)"
+        robot_vitals::testkit::missing_tool(
+            "the Python decoder check: no venv with `mcap` and `mcap-ros2-support` \
+             (pip install mcap mcap-ros2-support into ~/.cache/robot-vitals/venv; .ci/run does)",
         );
         return;
     };
@@ -721,7 +721,9 @@ fn rerun_mcap_check_finds_no_issue() {
     let has_check =
         Command::new(&bin).args(["mcap", "check", "--help"]).output().is_ok_and(|o| o.status.success());
     if !has_check {
-        eprintln!("skipping `rerun mcap check`: no `rerun` command with it (pip install rerun-sdk==0.36.3)");
+        robot_vitals::testkit::missing_tool(
+            "`rerun mcap check`: no `rerun` command with it (pip install rerun-sdk==0.36.3)",
+        );
         return;
     }
     let dir = tempfile::tempdir().unwrap();

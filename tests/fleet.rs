@@ -417,7 +417,9 @@ print("pyarrow", t.num_rows)
         assert!(out.status.success(), "pyarrow: {}", String::from_utf8_lossy(&out.stderr));
     }
     if pyarrow.is_none() {
-        eprintln!("skipping the pyarrow read-back: no Python with pyarrow (pip install pyarrow)");
+        robot_vitals::testkit::missing_tool(
+            "the pyarrow read-back: no Python with pyarrow (pip install pyarrow)",
+        );
     }
     assert!(nulls > 0 && alarms > 0, "the samples exercise nulls ({nulls}) and alarms ({alarms})");
 }
@@ -513,7 +515,7 @@ fn deploy_manifests_parse_and_run_as_their_engines_would() {
 
     // The Python files compile (into a scratch directory, not beside the sources).
     let Some(py) = python_with("py_compile") else {
-        eprintln!("skipping py_compile of deploy/ray: no python3");
+        robot_vitals::testkit::missing_tool("py_compile of deploy/ray: no python3");
         return;
     };
     for name in ["score_fleet.py", "query_ticks.py"] {
@@ -564,7 +566,9 @@ fn run_with_limit(cmd: &mut Command, limit: Duration) -> (Option<std::process::E
 #[test]
 fn the_ray_driver_scores_a_simulated_experiment_as_unsharded_batch_does() {
     let Some(py) = python_with("ray") else {
-        eprintln!("skipping the Ray driver test: no Python with ray (pip install ray; .ci/run does)");
+        robot_vitals::testkit::missing_tool(
+            "the Ray driver test: no Python with ray (pip install ray; .ci/run does)",
+        );
         return;
     };
     let tmp = experiment(2);
@@ -604,7 +608,9 @@ fn the_ray_driver_scores_a_simulated_experiment_as_unsharded_batch_does() {
 #[test]
 fn the_duckdb_example_counts_the_spells_below_the_alarm_level_the_ticks_hold() {
     let Some(py) = python_with("duckdb") else {
-        eprintln!("skipping the DuckDB example: no Python with duckdb (pip install duckdb; .ci/run does)");
+        robot_vitals::testkit::missing_tool(
+            "the DuckDB example: no Python with duckdb (pip install duckdb; .ci/run does)",
+        );
         return;
     };
     let tmp = tempfile::tempdir().expect("tempdir");

@@ -188,9 +188,9 @@ fn python_with_zenoh() -> Option<PathBuf> {
 #[test]
 fn a_recording_played_by_the_python_zenoh_binding_gives_analyzes_numbers_in_both_key_formats() {
     let Some(python) = python_with_zenoh() else {
-        eprintln!(
-            "skipping: no venv with eclipse-zenoh and mcap (pip install eclipse-zenoh mcap into \
-             ~/.cache/robot-vitals/venv; .ci/run does)"
+        robot_vitals::testkit::missing_tool(
+            "no venv with eclipse-zenoh and mcap (pip install eclipse-zenoh mcap into \
+             ~/.cache/robot-vitals/venv; .ci/run does)",
         );
         return;
     };

@@ -116,7 +116,9 @@ fn rerun_rrd_verify(rrd: &std::path::Path) {
     let bin = std::env::var_os("RERUN_BIN").unwrap_or_else(|| "rerun".into());
     let version = Command::new(&bin).arg("--version").output();
     let Ok(version) = version else {
-        eprintln!("skipping `rerun rrd verify`: no `rerun` command (pip install rerun-sdk==0.36.3)");
+        robot_vitals::testkit::missing_tool(
+            "`rerun rrd verify`: no `rerun` command (pip install rerun-sdk==0.36.3)",
+        );
         return;
     };
     let version = String::from_utf8_lossy(&version.stdout).into_owned();

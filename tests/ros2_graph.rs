@@ -55,9 +55,7 @@ macro_rules! python_or_skip {
         match python() {
             Some(p) => p,
             None => {
-                eprintln!(
-                    "skipping: no venv with eclipse-zenoh, mcap and xxhash (~/.cache/robot-vitals/venv; .ci/run installs them)"
-                );
+                robot_vitals::testkit::missing_tool("no venv with eclipse-zenoh, mcap and xxhash (~/.cache/robot-vitals/venv; .ci/run installs them)");
                 return;
             }
         }

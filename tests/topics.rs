@@ -112,7 +112,7 @@ fn topic_overrides_give_what_an_edited_profile_gives_on_analyze_batch_fit_and_re
     assert!(replay(&["--topic".as_ref(), "scan=none".as_ref()], &a).status.success());
     assert!(replay(&["-p".as_ref(), edited.as_os_str()], &b).status.success());
     let Ok(rerun) = which_rerun() else {
-        eprintln!("skipping the rrd comparison: no rerun CLI");
+        robot_vitals::testkit::missing_tool("the rrd comparison: no rerun CLI");
         return;
     };
     let entities = |p: &Path| -> Vec<String> {

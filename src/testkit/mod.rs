@@ -81,3 +81,13 @@ impl Schema {
         }
     }
 }
+
+/// A test whose outside tool (a Python package, the `rerun` CLI) is missing skips, saying
+/// `what` is missing; under CI (the `CI` variable set, as `.ci/run` sets it) it fails instead,
+/// so that a missing install step shows rather than passing green. Data that may be absent (the
+/// shared recordings) is not a tool: those tests skip everywhere.
+pub fn missing_tool(what: &str) {
+    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
+    assert!(!ci, "{what}, and CI is set: .ci/run should have installed it");
+    eprintln!("skipping: {what}");
+}
