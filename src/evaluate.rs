@@ -37,7 +37,7 @@ pub enum EvaluateError {
     Batch(#[from] batch::BatchError),
     /// A fault-window file could not be read.
     #[error(transparent)]
-    Faults(#[from] crate::fit::FitError),
+    Faults(#[from] crate::faults::FaultsError),
     /// The grace is not a number of seconds ≥ 0.
     #[error("--grace {0}: expected a number of seconds ≥ 0")]
     Grace(f64),
@@ -429,7 +429,7 @@ pub fn load(
     done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<Run>, Vec<Failure>), EvaluateError> {
     let windows: Vec<Option<Vec<(f64, f64)>>> =
-        files.iter().map(|f| crate::fit::read_fault_windows(f)).collect::<Result<_, _>>()?;
+        files.iter().map(|f| crate::faults::read_fault_windows(f)).collect::<Result<_, _>>()?;
     let depth = batch::BatchOptions::default().label_depth;
     let results = batch::analyse_all(files, profile, done, &|file: &Path, _info, analysis| {
         (file.to_owned(), batch::label(file, depth), analysis)

@@ -80,7 +80,7 @@ impl Experiment {
         let mut out = Experiment { runs: Vec::new(), infos: Vec::new(), failures: Vec::new() };
         for result in results {
             match result {
-                Ok((file, info, analysis)) => match crate::fit::read_fault_windows(&file) {
+                Ok((file, info, analysis)) => match crate::faults::read_fault_windows(&file) {
                     Ok(windows) => {
                         out.runs.push(Run { label: batch::label(&file, depth), file, windows, analysis });
                         out.infos.push(info);

@@ -46,7 +46,7 @@
 //!   T_comp, a plot), or one shard of it as Parquet for a cluster engine (`batch::shard`,
 //!   `batch::parquet`) and the shards reduced back to the same figures (`batch::reduce`);
 //!   [`evaluate`] tests the health and each vital against the fault windows
-//!   beside the recordings, and ρ and the trend across levels under variants of the profile;
+//!   beside the recordings ([`faults`] reads and writes those files, for `simulate` too), and ρ and the trend across levels under variants of the profile;
 //!   [`fit`] fits a profile to a new robot from its own recordings; [`stats`] holds the
 //!   statistics they share. [`experiment`] holds a whole experiment's runs for the tuning
 //!   window and re-analyses them together, with the figures computed by `batch`'s and
@@ -82,6 +82,7 @@ pub mod cli;
 pub mod evaluate;
 pub mod experiment;
 pub mod export;
+pub mod faults;
 pub mod fit;
 pub mod health;
 pub mod inputs;

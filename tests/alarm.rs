@@ -93,7 +93,7 @@ fn a_stuck_robot_raises_the_latched_alarm_and_each_transition_follows_the_rule()
 
 /// The windows of a fault file (`[[start, end], …]` after its comment lines).
 fn windows(path: &Path) -> Vec<(f64, f64)> {
-    let text = std::fs::read_to_string(sim::fault_windows_path(path)).unwrap();
+    let text = std::fs::read_to_string(robot_vitals::faults::written_path(path)).unwrap();
     let body: String = text.lines().filter(|l| !l.trim_start().starts_with('#')).collect();
     let nums: Vec<f64> = body
         .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))

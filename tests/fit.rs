@@ -604,7 +604,7 @@ fn the_rho_search_overfits_a_small_training_set_and_the_cross_validated_rho_says
     let degraded_runs: Vec<(Analysis, FaultWindows)> = level_dirs
         .iter()
         .flat_map(|d| files(d))
-        .map(|p| (analyse(&p, &base), fit::read_fault_windows(&p).expect("fault windows")))
+        .map(|p| (analyse(&p, &base), robot_vitals::faults::read_fault_windows(&p).expect("fault windows")))
         .collect();
     let refs: Vec<&Analysis> = nominal.iter().collect();
     let degraded: Vec<Degraded<'_>> =

@@ -315,7 +315,8 @@ fn an_experiment_writes_levels_by_trials_and_t_comp_grows_with_the_rough_share()
     assert_eq!(seeds.len(), 8, "{csv}");
     // Ground truth beside every trial: the rough patches it crossed, none on a clean floor.
     for t in &trials {
-        let windows = robot_vitals::fit::read_fault_windows(&t.report.path).expect("parse").expect("a file");
+        let windows =
+            robot_vitals::faults::read_fault_windows(&t.report.path).expect("parse").expect("a file");
         // Written in hundredths of a second, the simulation's step.
         let truth = sim::fault_windows(&t.report);
         assert_eq!(windows.len(), truth.len(), "{}", t.report.path.display());
@@ -350,7 +351,7 @@ fn the_fault_file_of_a_stuck_run_covers_exactly_the_ticks_where_the_robot_is_hel
     let report = sim::simulate(&scenario("stuck"), &path).expect("simulate");
     let written = sim::write_fault_windows(&report).expect("write the fault windows");
     assert_eq!(written, dir.path().join("stuck.faults.yaml"));
-    let windows = robot_vitals::fit::read_fault_windows(&path).expect("parse").expect("found beside it");
+    let windows = robot_vitals::faults::read_fault_windows(&path).expect("parse").expect("found beside it");
     assert_eq!(windows, vec![(10.0, 25.0)]);
     // In the analysis's time (seconds since the goal message): the raw odometry, which has no
     // noise, stays put over (k − 1, k] exactly on the ticks whose second lies in the window.
@@ -365,7 +366,7 @@ fn the_fault_file_of_a_stuck_run_covers_exactly_the_ticks_where_the_robot_is_hel
     let nominal = dir.path().join("nominal.mcap");
     let report = sim::simulate(&SimConfig::default(), &nominal).expect("simulate");
     sim::write_fault_windows(&report).expect("write");
-    assert_eq!(robot_vitals::fit::read_fault_windows(&nominal).expect("parse"), Some(vec![]));
+    assert_eq!(robot_vitals::faults::read_fault_windows(&nominal).expect("parse"), Some(vec![]));
 }
 
 #[test]
@@ -432,7 +433,7 @@ fn simulate_on_the_command_line_writes_what_analyze_reads() {
     // The ground truth beside it, in the format `fit` and `evaluate` read.
     let faults = dir.path().join("cli.faults.yaml");
     assert!(text.contains(&format!("wrote {}", faults.display())), "{text}");
-    assert_eq!(robot_vitals::fit::read_fault_windows(&path).expect("parse"), Some(vec![(5.0, 15.0)]));
+    assert_eq!(robot_vitals::faults::read_fault_windows(&path).expect("parse"), Some(vec![(5.0, 15.0)]));
 
     let bad = cli().args(["simulate", "--scenario", "mud"]).arg(&path).output().expect("run");
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));

@@ -149,7 +149,7 @@ fn the_scenarios_write_their_fault_windows_and_act_inside_them() {
     let dir = tempfile::tempdir().expect("tempdir");
     let windows = |r: &SimReport| {
         sim::write_fault_windows(r).expect("write");
-        robot_vitals::fit::read_fault_windows(&r.path).expect("parse").expect("a fault file")
+        robot_vitals::faults::read_fault_windows(&r.path).expect("parse").expect("a fault file")
     };
     let position = |path: &Path, t_s: f64| {
         let odom = messages(path, "/odometry/filtered");

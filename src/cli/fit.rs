@@ -22,7 +22,7 @@ pub(super) fn fit(
     check_outputs(&[Some(out)], &all)?;
     let (base_profile, source) = load_profile(base, topics, &all)?;
     let windows: Vec<Option<Vec<(f64, f64)>>> =
-        degraded_files.iter().map(|f| crate::fit::read_fault_windows(f)).collect::<Result<_, _>>()?;
+        degraded_files.iter().map(|f| crate::faults::read_fault_windows(f)).collect::<Result<_, _>>()?;
     let bar = count_bar("analysing", nominal_files.len() + degraded_files.len());
     let analyse = |files: &[PathBuf]| {
         crate::batch::analyse_all(files, &base_profile, &|| bar.inc(1), &|file, _info, analysis| {

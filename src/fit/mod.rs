@@ -73,7 +73,7 @@
 //! ## With degraded runs
 //!
 //! A degraded tick is one of a run given as degraded, or, when the run has fault windows
-//! ([`read_fault_windows`]), one inside a window (ticks outside them are left out: effects
+//! ([`crate::faults::read_fault_windows`]), one inside a window (ticks outside them are left out: effects
 //! linger). For each vital the 0.5 point is searched over a grid of the degraded events above
 //! every nominal event (so that no nominal tick reaches P ≥ 0.5, each of which the persistence
 //! alarm would raise on) for the best
@@ -124,7 +124,6 @@
 mod alarm;
 mod curve;
 mod events;
-mod faults;
 mod report;
 mod rho;
 #[cfg(test)]
@@ -132,7 +131,6 @@ mod tests;
 mod thresholds;
 
 use std::borrow::Cow;
-use std::path::PathBuf;
 
 use indexmap::IndexMap;
 use serde::Serialize;
@@ -142,7 +140,6 @@ use crate::profile::Profile;
 use crate::vitals::{self, Vital, registry};
 pub use alarm::{AlarmFit, AlarmRun, MAX_FALSE_ALARMS_PER_HOUR, fit_alarm};
 use events::{Fold, fit_events, leave_one_run_out_false_alarms, separation};
-pub use faults::{fault_windows_path, parse_fault_windows, read_fault_windows};
 pub use report::{FitSources, utc_timestamp};
 pub use rho::{CrossValidated, RhoFit, RhoOptions, RhoTrial, fit_rho, fit_rho_checked};
 pub use thresholds::ThresholdChange;
@@ -245,22 +242,9 @@ pub enum FitError {
     /// An option out of range.
     #[error("fit: {0}")]
     Options(String),
-    /// A fault-window file could not be read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A fault-window file is not a list of [start_s, end_s] windows.
-    #[error("{}: {reason}", path.display())]
-    Windows {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
+    /// A fault-window file could not be read, or is not a list of windows.
+    #[error(transparent)]
+    Faults(#[from] crate::faults::FaultsError),
 }
 
 /// A run known to be degraded: wholly, or within time windows.

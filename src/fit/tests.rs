@@ -2,7 +2,6 @@
 
 use super::curve::*;
 use super::events::*;
-use std::path::Path;
 
 use super::*;
 
@@ -11,16 +10,6 @@ fn timestamps_are_utc_civil_dates() {
     let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(1_750_000_000);
     assert_eq!(utc_timestamp(t), "2025-06-15T15:06:40Z");
     assert_eq!(utc_timestamp(std::time::UNIX_EPOCH), "1970-01-01T00:00:00Z");
-}
-
-#[test]
-fn fault_windows_parse_in_both_shapes_and_refuse_reversed_ones() {
-    let p = Path::new("x.faults.yaml");
-    assert_eq!(parse_fault_windows("[[7, 14], [30, 35.5]]", p).unwrap(), vec![(7.0, 14.0), (30.0, 35.5)]);
-    assert_eq!(parse_fault_windows("windows:\n  - [1, 2]\n", p).unwrap(), vec![(1.0, 2.0)]);
-    let err = parse_fault_windows("[[14, 7]]", p).unwrap_err().to_string();
-    assert!(err.contains("x.faults.yaml") && err.contains("window 1"), "{err}");
-    assert!(parse_fault_windows("hello", p).is_err());
 }
 
 fn husky() -> Profile {

@@ -659,31 +659,23 @@ pub fn fault_windows(report: &SimReport) -> Vec<(f64, f64)> {
     out
 }
 
-/// Where the fault-window file of the recording at `path` goes: `<stem>.faults.yaml` beside it,
-/// the first name `fit` and `evaluate` look for.
-pub fn fault_windows_path(path: &Path) -> PathBuf {
-    path.with_extension("faults.yaml")
-}
-
-/// Writes [`fault_windows`] of `report` beside its recording ([`fault_windows_path`]) as the
-/// YAML list `fit` and `evaluate` read, `[]` for a nominal run; returns the file written.
+/// Writes [`fault_windows`] of `report` beside its recording ([`crate::faults::written_path`]),
+/// `[]` for a nominal run, with a comment naming the run; returns the file written.
 pub fn write_fault_windows(report: &SimReport) -> Result<PathBuf, SimError> {
-    let path = fault_windows_path(&report.path);
-    // Hundredths of a second: the simulation step, so nothing is lost.
-    let round = |t: f64| (t * 100.0).round() / 100.0;
-    let pairs: Vec<String> =
-        fault_windows(report).iter().map(|(a, b)| format!("[{}, {}]", round(*a), round(*b))).collect();
     let name = report.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let text = format!(
-        "# {name} ({}{}, seed {}): when the run was degraded, [start_s, end_s] in seconds since the\n\
-         # first goal message, from the simulation's own schedule.\n[{}]\n",
+    let comment = format!(
+        "{name} ({}{}, seed {}): when the run was degraded, [start_s, end_s] in seconds since the\n\
+         first goal message, from the simulation's own schedule.",
         robot_prefix(report.robot),
         report.scenario,
         report.seed,
-        pairs.join(", ")
     );
-    std::fs::write(&path, text).map_err(|source| SimError::Io { path: path.clone(), source })?;
-    Ok(path)
+    crate::faults::write_fault_windows(&report.path, &fault_windows(report), &comment).map_err(|e| match e {
+        crate::faults::FaultsError::Io { path, source } => SimError::Io { path, source },
+        crate::faults::FaultsError::Windows { path, reason } => {
+            SimError::Io { path, source: std::io::Error::other(reason) }
+        }
+    })
 }
 
 fn rough_episode(start_s: f64, end_s: f64) -> Episode {

@@ -152,7 +152,7 @@ pub fn profile(bytes: &[u8]) {
 /// promises: finite, 0 ≤ start ≤ end.
 pub fn faults(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else { return };
-    if let Ok(windows) = crate::fit::parse_fault_windows(text, Path::new("fuzz.faults.yaml")) {
+    if let Ok(windows) = crate::faults::parse_fault_windows(text, Path::new("fuzz.faults.yaml")) {
         for (a, b) in windows {
             assert!(a.is_finite() && b.is_finite() && 0.0 <= a && a <= b, "[{a}, {b}]");
         }
