@@ -59,8 +59,8 @@ impl Vital for Spin {
     fn curve(&self) -> Curve {
         Curve::Logistic { a: "a", b: "b" }
     }
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        (0..ticks.len())
+    fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
+        (from..ticks.len())
             .map(|k| {
                 let (now, before) = (ticks.ekf[k]?, ticks.ekf[k.checked_sub(1)?]?);
                 let turn = (now.yaw - before.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
@@ -69,8 +69,13 @@ impl Vital for Spin {
             })
             .collect()
     }
-    fn event(&self, _ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
-        signal.to_vec()
+    fn event_from(
+        &self,
+        _ctx: &Context<'_>,
+        signal: &[Option<f64>],
+        earlier: &[Option<f64>],
+    ) -> Vec<Option<f64>> {
+        signal[earlier.len().min(signal.len())..].to_vec()
     }
 }
 // --- end of the vital ---
@@ -301,6 +306,35 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
     assert_eq!(tuner.profile.param_value(&Spin, "b"), 0.2);
     assert_ne!(tuner.analysis().vital(spin_index()).p, before.as_slice());
     assert!(sent.0.contains(&"vitals/spin/p_suffering".to_owned()), "{:?}", sent.0);
+}
+
+#[test]
+fn grown_a_tick_at_a_time_it_gives_the_whole_series_values() {
+    // As `monitor` grows an analysis: the stages of each new tick alone (`signal_from`,
+    // `event_from`) must be the whole series' values at those ticks.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let whole = patrol(dir.path());
+    let ticks = whole.ticks().clone();
+    // The first k ticks of the patrol: every input's status, scans and IMU samples as they are
+    // (a tick reads the scans it holds and the IMU samples before it).
+    let first = |k: usize| Ticks {
+        ekf: ticks.ekf[..k].to_vec(),
+        raw: ticks.raw[..k].to_vec(),
+        goal: ticks.goal[..k].to_vec(),
+        scan: ticks.scan[..k].to_vec(),
+        silent: ticks.silent.get(..k).map(<[u8]>::to_vec).unwrap_or_default(),
+        ..ticks.as_ref().clone()
+    };
+    let mut grown = Analysis::new(std::sync::Arc::new(first(0)), whole.profile()).with_open_end(true);
+    let whole = whole.with_open_end(true);
+    for k in 1..=ticks.len() {
+        grown.extend(|t| *t = first(k));
+    }
+    let i = spin_index();
+    assert_eq!(grown.vital(i).signal, whole.vital(i).signal);
+    assert_eq!(grown.vital(i).event, whole.vital(i).event);
+    assert_eq!(grown.vital(i).p, whole.vital(i).p);
+    assert!(whole.vital(i).signal.iter().flatten().any(|v| *v > 0.5), "the patrol turns");
 }
 
 #[test]

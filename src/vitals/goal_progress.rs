@@ -99,10 +99,6 @@ impl Vital for GoalProgress {
         THRESHOLDS
     }
 
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        self.signal_from(ctx, ticks, 0)
-    }
-
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         let lag = ctx.param("lag_ticks").max(1.0) as usize;
         let distance = |k: usize| {
@@ -123,10 +119,6 @@ impl Vital for GoalProgress {
                 finite((now - before) / (span as f64 * ctx.dt_s))
             })
             .collect()
-    }
-
-    fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
-        self.event_from(ctx, signal, &[])
     }
 
     fn event_from(

@@ -64,10 +64,6 @@ impl Vital for Jerk {
         0.2
     }
 
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        self.signal_from(ctx, ticks, 0)
-    }
-
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         let window_ns = (ctx.param("imu_window_s").max(1e-9) * 1e9) as u64;
         let imu = &ticks.imu_accel_z;

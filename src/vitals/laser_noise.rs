@@ -373,10 +373,6 @@ impl Vital for LaserNoise {
         Curve::Logistic { a: "a", b: "b" }
     }
 
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        self.signal_from(ctx, ticks, 0)
-    }
-
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         let size = ctx.param("image_size_px").clamp(3.0, MAX_IMAGE_SIZE_PX as f64) as usize;
         let scale = ctx.param("px_per_m");

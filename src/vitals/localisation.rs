@@ -74,20 +74,12 @@ impl Vital for Localisation {
         THRESHOLDS
     }
 
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        self.signal_from(ctx, ticks, 0)
-    }
-
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         let delta = |k: usize| {
             let raw = ticks.raw[k]?;
             Some(ticks.ekf[k]?.distance_to(raw.x, raw.y))
         };
         (from..ticks.len()).map(|k| finite((delta(k)? - delta(k.checked_sub(1)?)?) / ctx.dt_s)).collect()
-    }
-
-    fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
-        self.event_from(ctx, signal, &[])
     }
 
     fn event_from(

@@ -302,36 +302,31 @@ pub trait Vital: Sync {
         &[]
     }
 
-    /// Stage 1: the raw signal, one value per tick.
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>>;
+    /// Stage 1 from tick `from` on: the raw signal of ticks `from..ticks.len()`, one value a
+    /// tick. The analysis computes a recording's series with `from` = 0 and, as ticks are
+    /// appended (`robot-vitals monitor`), only the new ones: so every stage must be causal (a
+    /// value at tick k reads ticks ≤ k only), and the values before `from` must not change when
+    /// ticks are appended. A vital computes the ticks it is asked for, not the whole history.
+    fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>>;
 
-    /// Stage 2: the event, one value per tick, from the signal.
-    fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>>;
-
-    /// Stage 1 from tick `from` on: exactly `self.signal(ctx, ticks)[from..]`, for an analysis
-    /// that grows as ticks are appended (`robot-vitals monitor`). Every stage is causal (a value
-    /// at tick k reads ticks ≤ k only), so the values before `from` do not change when ticks are
-    /// appended. The default computes the whole series and drops the first `from` values: right
-    /// for any vital, in O(ticks); the paper's five compute only the new ticks.
-    fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
-        let mut signal = self.signal(ctx, ticks);
-        signal.drain(..from.min(signal.len()));
-        signal
-    }
-
-    /// Stage 2 from tick `earlier.len()` on: exactly `self.event(ctx, signal)[earlier.len()..]`,
-    /// where `earlier` is the event series computed before the last ticks were appended (see
-    /// [`signal_from`](Vital::signal_from); a run length carries on from its last value). The
-    /// default computes the whole series.
+    /// Stage 2 from tick `earlier.len()` on: the event of those ticks, from the signal, where
+    /// `earlier` is the event series computed before the last ticks were appended (empty for a
+    /// whole series; a run length carries on from its last value).
     fn event_from(
         &self,
         ctx: &Context<'_>,
         signal: &[Option<f64>],
         earlier: &[Option<f64>],
-    ) -> Vec<Option<f64>> {
-        let mut event = self.event(ctx, signal);
-        event.drain(..earlier.len().min(event.len()));
-        event
+    ) -> Vec<Option<f64>>;
+
+    /// Stage 1 for every tick: [`signal_from`](Vital::signal_from) from tick 0.
+    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
+        self.signal_from(ctx, ticks, 0)
+    }
+
+    /// Stage 2 for every tick: [`event_from`](Vital::event_from) with nothing earlier.
+    fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
+        self.event_from(ctx, signal, &[])
     }
 
     /// The shape of its P(suffering | event) and the keys of the curve's constants (each a

@@ -100,10 +100,6 @@ impl Vital for Velocity {
         &[(Stage::Event, Global::MaxSpeed)]
     }
 
-    fn signal(&self, ctx: &Context<'_>, ticks: &Ticks) -> Vec<Option<f64>> {
-        self.signal_from(ctx, ticks, 0)
-    }
-
     fn signal_from(&self, ctx: &Context<'_>, ticks: &Ticks, from: usize) -> Vec<Option<f64>> {
         (from..ticks.len())
             .map(|k| {
@@ -112,10 +108,6 @@ impl Vital for Velocity {
                 finite(now.distance_to(before.x, before.y) / ctx.dt_s)
             })
             .collect()
-    }
-
-    fn event(&self, ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
-        self.event_from(ctx, signal, &[])
     }
 
     fn event_from(
