@@ -18,7 +18,7 @@ pub fn role_status(info: &RecordingInfo, profile: &Profile, input: Input) -> Inp
         .map_or(InputStatus::NotMapped, |(_, status)| status)
 }
 
-/// The whole `inspect` report. `choices` are [`mapping::suggest`]'s for this recording: an
+/// The whole `inspect` report. `choices` are [`crate::mapping::suggest`]'s for this recording: an
 /// empty role says which topic the rules would give it.
 pub fn report(info: &RecordingInfo, profile: &Profile, profile_source: &str, choices: &[Choice]) -> String {
     let mut out = String::new();

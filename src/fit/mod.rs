@@ -42,7 +42,7 @@
 //! Then:
 //!
 //! - the **0.5 point** goes a margin beyond the high quantile:
-//!   x_b = x_h + max(`margin`·(x_h − x_med), `min_gap`[vital]). Not beyond the largest event:
+//!   x_b = x_h + max(`margin`·(x_h − x_med), `min_gap[vital]`). Not beyond the largest event:
 //!   one outlier tick (an odometry jump) would carry the curve with it;
 //! - the **steepness** is the base profile's, made steeper only where needed so that
 //!   P(x_q) ≤ `target_p` (never gentler than the base's curve, so that P falls away below the

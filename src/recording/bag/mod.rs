@@ -16,7 +16,7 @@
 //! closed), reserves a chunk's decompressed size from its header before decompressing (up to
 //! 4 GiB), decodes lz4 without a bound, and keeps its record parsers private, so the readable
 //! part of a damaged bag cannot be read through it. Here, every length read from the file is
-//! checked against the bytes that are there and against [`MAX_RECORD_BYTES`] before anything
+//! checked against the bytes that are there and against [`MAX_RECORD_BYTES`](super::MAX_RECORD_BYTES) before anything
 //! is allocated, and decompression stops at the size the chunk claims.
 //!
 //! The parts: `records` frames records and says what is wrong with one (`BagError`), `chunks`
