@@ -609,3 +609,52 @@ fn zenoh_bridge_ros2dds_keys_are_the_topic_names_alone() {
             && health.iter().all(|(k, p)| k == "robot_vitals/health" && decode_float64(p).is_finite())
     );
 }
+
+#[test]
+fn the_queue_to_the_engine_holds_at_most_its_bytes_and_counts_what_it_drops() {
+    use robot_vitals::live::session::{Inbox, QUEUE_BYTES};
+    let port = free_port();
+    let connection = live::Connection {
+        mode: live::Mode::Peer,
+        connect: Vec::new(),
+        listen: vec![format!("tcp/127.0.0.1:{port}")],
+        config: None,
+    };
+    let session = connection.open().expect("the monitor's session");
+    let inbox = Inbox::subscribe(&session, &["big".to_owned()]).expect("subscribe");
+    let robot = peer(port);
+    let payload = vec![7u8; 1 << 20];
+    let put = |p: &[u8]| {
+        robot
+            .put("big", p.to_vec())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .expect("put")
+    };
+    // Until the subscription has reached the robot's session, nothing arrives.
+    let started = Instant::now();
+    loop {
+        put(&payload);
+        if inbox.recv_timeout(Duration::from_millis(50)).is_some() {
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "the peer never connected");
+    }
+    while inbox.try_recv().is_some() {}
+    // 48 MiB in 1 MiB samples with nobody taking them: the queue keeps 16 MiB and drops the rest.
+    let before = inbox.dropped();
+    for _ in 0..48 {
+        put(&payload);
+    }
+    let settle = Instant::now();
+    while inbox.dropped() - before < 32 && settle.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut held = 0;
+    while let Some(sample) = inbox.recv_timeout(Duration::from_millis(200)) {
+        held += sample.payload.len();
+    }
+    assert!(held <= QUEUE_BYTES, "{held} bytes queued");
+    assert!(held >= QUEUE_BYTES - (1 << 20), "{held} bytes queued: the bound, not less");
+    assert_eq!(inbox.dropped() - before, 48 - (held >> 20) as u64, "every sample not queued is counted");
+}
