@@ -210,3 +210,26 @@ fn monitor_refuses_to_record_over_its_profile_and_two_outputs_in_one_file() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("two outputs") && !same.exists(), "{stderr}");
 }
+
+#[cfg(feature = "viz")]
+#[test]
+fn replay_refuses_to_save_its_rrd_over_its_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let (file, bag) = inputs(dir.path());
+    refused(dir.path(), &[os("replay"), file.as_os_str(), os("--save"), file.as_os_str()], &file);
+    let inside = bag.join("view.rrd");
+    let save = format!("--save={}", inside.display());
+    refused(dir.path(), &[os("replay"), bag.as_os_str(), os(&save)], &inside);
+}
+
+#[cfg(all(feature = "gui", feature = "live"))]
+#[test]
+fn tune_live_refuses_to_record_over_its_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = dir.path().join("husky.yaml");
+    std::fs::write(&profile, robot_vitals::profile::BUILT_IN[0].1).unwrap();
+    // Refused before the monitor starts or a window opens.
+    let args =
+        [os("tune"), os("--live"), os("--profile"), profile.as_os_str(), os("--record"), profile.as_os_str()];
+    refused(dir.path(), &args, &profile);
+}
