@@ -72,6 +72,12 @@
 //!
 //! No module imports one that imports it back: the arrows above are the only direction.
 
+// Habits checked rather than remembered: no unsafe code in the product, and no `unwrap` (what a
+// file or the network holds is an error to report, never a panic; an invariant says why in an
+// `expect`). The unit tests are exempt.
+#![cfg_attr(not(test), forbid(unsafe_code))]
+#![cfg_attr(not(test), deny(clippy::unwrap_used))]
+
 pub mod alarm;
 pub mod analysis;
 #[cfg(feature = "gui")]
