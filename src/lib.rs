@@ -109,3 +109,26 @@ pub mod testkit;
 pub mod vitals;
 #[cfg(feature = "viz")]
 pub mod viz;
+
+#[cfg(test)]
+mod tests {
+    /// The crate doc's map stays true: every module declared here is named in it (as a link,
+    /// or in backticks for the feature-gated ones), so a new module cannot be added unmapped.
+    #[test]
+    fn the_crate_doc_names_every_module() {
+        let text = include_str!("lib.rs");
+        let doc: String = text.lines().filter(|l| l.starts_with("//!")).collect::<Vec<_>>().join("\n");
+        let modules: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("pub mod "))
+            .map(|m| m.trim_end_matches(';'))
+            .collect();
+        assert!(modules.len() >= 20, "{modules:?}");
+        for m in modules {
+            assert!(
+                doc.contains(&format!("[`{m}`]")) || doc.contains(&format!("`{m}`")),
+                "the crate doc does not name the module `{m}`"
+            );
+        }
+    }
+}
