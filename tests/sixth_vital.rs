@@ -75,7 +75,7 @@ impl Vital for Spin {
         signal: &[Option<f64>],
         earlier: &[Option<f64>],
     ) -> Vec<Option<f64>> {
-        signal[earlier.len().min(signal.len())..].to_vec()
+        vitals::event_is_signal(signal, earlier)
     }
 }
 // --- end of the vital ---

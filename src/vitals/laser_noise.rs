@@ -395,17 +395,13 @@ impl Vital for LaserNoise {
             .collect()
     }
 
-    fn event(&self, _ctx: &Context<'_>, signal: &[Option<f64>]) -> Vec<Option<f64>> {
-        signal.to_vec()
-    }
-
     fn event_from(
         &self,
         _ctx: &Context<'_>,
         signal: &[Option<f64>],
         earlier: &[Option<f64>],
     ) -> Vec<Option<f64>> {
-        signal.get(earlier.len()..).unwrap_or_default().to_vec()
+        super::event_is_signal(signal, earlier)
     }
 }
 

@@ -271,6 +271,12 @@ impl<'a> Context<'a> {
     }
 }
 
+/// The event of a vital whose event is its signal (jerk, laser noise): the signal's values from
+/// tick `earlier.len()` on, for [`Vital::event_from`].
+pub fn event_is_signal(signal: &[Option<f64>], earlier: &[Option<f64>]) -> Vec<Option<f64>> {
+    signal.get(earlier.len()..).unwrap_or_default().to_vec()
+}
+
 /// A robot vital: signal → event → P(suffering | event).
 ///
 /// The model is the paper's (§III): each stage is a pure function of the one before it and of
