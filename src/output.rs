@@ -116,6 +116,14 @@ pub fn write_atomic(
 /// An output refused because writing it would touch an input.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Overlap {
+    /// Two outputs of one command name one file.
+    #[error("{} and {}: two outputs in one file; give each its own", first.display(), second.display())]
+    TwoOutputs {
+        /// The first as given.
+        first: PathBuf,
+        /// The second as given.
+        second: PathBuf,
+    },
     /// The output is an input (by identity).
     #[error(
         "{}: is the input {}; refused, so that the input is not destroyed",
@@ -142,10 +150,18 @@ pub enum Overlap {
     },
 }
 
-/// Refuses any of `outputs` that is, or lies inside, one of `inputs`, by identity (see the
-/// module doc). An output or input that does not exist yet is no input's; an output's
+/// Refuses two of `outputs` that name one file, and any of `outputs` that is, or lies inside,
+/// one of `inputs`, by identity (see the module doc). An output or input that does not exist yet is no input's; an output's
 /// directories are compared from the deepest one that exists, resolved, up to the root.
 pub fn check(outputs: &[&Path], inputs: &[&Path]) -> Result<(), Overlap> {
+    // By name, since outputs need not exist yet: two that resolve to one path would overwrite
+    // each other.
+    for (i, first) in outputs.iter().enumerate() {
+        let same = |second: &&&Path| lexical(first).is_some() && lexical(first) == lexical(second);
+        if let Some(second) = outputs[i + 1..].iter().find(same) {
+            return Err(Overlap::TwoOutputs { first: first.to_path_buf(), second: second.to_path_buf() });
+        }
+    }
     let ids: HashMap<FileId, &Path> = inputs.iter().filter_map(|p| Some((FileId::of(p)?, *p))).collect();
     if ids.is_empty() {
         return Ok(());
@@ -169,9 +185,38 @@ pub fn check(outputs: &[&Path], inputs: &[&Path]) -> Result<(), Overlap> {
     Ok(())
 }
 
+/// `path` made absolute with `.` and `..` taken out by name (what `std::path::absolute` keeps on
+/// Unix); `None` when there is no current directory to make it absolute from.
+fn lexical(path: &Path) -> Option<PathBuf> {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in std::path::absolute(path).ok()?.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_outputs_in_one_file_are_refused_however_spelt() {
+        let root = tempfile::tempdir().unwrap();
+        let (a, b) = (root.path().join("out.csv"), root.path().join("sub/../out.csv"));
+        assert!(matches!(
+            check(&[&a, &root.path().join("x.mcap"), &a], &[]),
+            Err(Overlap::TwoOutputs { .. })
+        ));
+        assert!(matches!(check(&[&a, &b], &[]), Err(Overlap::TwoOutputs { .. })));
+        assert_eq!(check(&[&a, &root.path().join("out.mcap")], &[]), Ok(()));
+    }
 
     #[test]
     fn an_output_over_or_inside_an_input_is_refused_by_identity_not_by_name() {

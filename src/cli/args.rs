@@ -156,6 +156,20 @@ impl LiveArgs {
             || self.history.is_some()
     }
 
+    /// Refuses `outputs` (the recording, a CSV, an `.rrd`) over the files a live session reads:
+    /// the profile `profile` names (when it is a file) and the Zenoh configuration; or two of
+    /// them in one file.
+    pub fn check_outputs(
+        &self,
+        profile: &str,
+        outputs: &[&std::path::Path],
+    ) -> Result<(), crate::output::Overlap> {
+        let profile_file = PathBuf::from(profile);
+        let mut inputs = vec![profile_file.as_path()];
+        inputs.extend(self.zenoh_config.as_deref());
+        crate::output::check(outputs, &inputs)
+    }
+
     /// The endpoints to connect to: those given, else [`DEFAULT_CONNECT`]; none with a
     /// configuration file, which says its own.
     pub fn endpoints(&self) -> Vec<String> {

@@ -14,29 +14,13 @@ pub(super) fn monitor(args: MonitorArgs, topics: &[TopicOverride]) -> Result<()>
     {
         anyhow::bail!("{}: monitor --out writes .csv only", path.display());
     }
-    // The files it reads (the profile, a Zenoh configuration) are never written over, and no
-    // two of its outputs are one file.
-    let profile_file = PathBuf::from(&args.profile);
-    let mut inputs: Vec<&std::path::Path> = vec![profile_file.as_path()];
-    inputs.extend(args.link.zenoh_config.as_deref());
     #[cfg(feature = "viz")]
     let save = args.save.as_deref();
     #[cfg(not(feature = "viz"))]
     let save: Option<&std::path::Path> = None;
     let outputs: Vec<&std::path::Path> =
         [args.out.as_deref(), args.link.record.as_deref(), save].into_iter().flatten().collect();
-    crate::output::check(&outputs, &inputs)?;
-    for (i, a) in outputs.iter().enumerate() {
-        let same = |b: &&&std::path::Path| std::path::absolute(a).ok() == std::path::absolute(b).ok();
-        if let Some(b) = outputs[i + 1..].iter().find(same) {
-            return Err(LiveUsage(format!(
-                "{} and {}: two outputs of monitor in one file",
-                a.display(),
-                b.display()
-            ))
-            .into());
-        }
-    }
+    args.link.check_outputs(&args.profile, &outputs)?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = Arc::clone(&stop);

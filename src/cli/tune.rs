@@ -44,10 +44,7 @@ pub(super) fn tune(args: TuneArgs, topics: &[TopicOverride]) -> Result<()> {
 pub(super) fn tune_live(args: &TuneArgs, topics: &[TopicOverride]) -> Result<()> {
     // The recording it writes must not land on the files it reads.
     if let Some(record) = args.link.record.as_deref() {
-        let profile_file = PathBuf::from(&args.profile);
-        let mut inputs = vec![profile_file.as_path()];
-        inputs.extend(args.link.zenoh_config.as_deref());
-        crate::output::check(&[record], &inputs)?;
+        args.link.check_outputs(&args.profile, &[record])?;
     }
     let (file_profile, path) = Profile::load(&args.profile)?;
     let mut profile = file_profile.clone();
