@@ -101,9 +101,13 @@ pub fn show(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState) -> Vec
         // field a new id, and its focus was lost after the first keystroke that grew the list
         // (typing 0.2 where b = 0 raises an alarm).
         ui.push_id("health section", |ui| health_section(ui, tuner, &mut actions));
+        // Once a frame for every vital: it reads every scan of the analysis for its beam count.
+        let unreachable = crate::ceiling::for_analysis(tuner.analysis());
         for (i, vital) in registry().iter().enumerate() {
             ui.separator();
-            ui.push_id(("vital section", vital.id()), |ui| vital_section(ui, tuner, i, *vital, &mut actions));
+            ui.push_id(("vital section", vital.id()), |ui| {
+                vital_section(ui, tuner, i, *vital, &unreachable, &mut actions)
+            });
         }
     });
     actions
@@ -443,6 +447,7 @@ fn vital_section(
     tuner: &mut Tuner,
     i: usize,
     vital: &dyn Vital,
+    unreachable: &[crate::ceiling::Unreachable],
     actions: &mut Vec<Action>,
 ) {
     let id = vital.id();
@@ -455,7 +460,7 @@ fn vital_section(
         // The constants the sensors put out of the alarm's reach (src/ceiling.rs), as
         // `inspect` and `analyze` warn of them.
         ui.push_id("ceiling warnings", |ui| {
-            for w in crate::ceiling::for_analysis(tuner.analysis()).iter().filter(|w| w.vital == id) {
+            for w in unreachable.iter().filter(|w| w.vital == id) {
                 ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("⚠ {w}"));
             }
         });
