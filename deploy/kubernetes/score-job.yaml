@@ -2,7 +2,7 @@
 # (`--shards N`, I from JOB_COMPLETION_INDEX, which Kubernetes sets in an Indexed Job).
 # The recordings, the manifest and the results sit on one shared volume (/data here: a
 # ReadWriteMany PersistentVolumeClaim). After it completes, run reduce-job.yaml.
-# deploy/README.md says how; tests/fleet.rs runs this file's command for every index.
+# deploy/README.md says how; tests/it/fleet.rs runs this file's command for every index.
 apiVersion: batch/v1
 kind: Job
 metadata:

@@ -74,7 +74,7 @@ pub(super) fn batch(args: BatchArgs, topics: &[TopicOverride]) -> Result<()> {
 
 /// `ROBOT_VITALS_TEST_KILL_AFTER=K`: a shard aborts the process once K recordings have been
 /// analysed and written, as a pod killed mid-way would. For the tests of resumption only
-/// (tests/fleet.rs), so only in the test build (`testkit`): the product does not read it.
+/// (tests/it/fleet.rs), so only in the test build (`testkit`): the product does not read it.
 #[cfg(feature = "testkit")]
 pub(super) fn kill_after() -> Option<usize> {
     std::env::var("ROBOT_VITALS_TEST_KILL_AFTER").ok()?.parse().ok()

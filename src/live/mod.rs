@@ -20,15 +20,15 @@
 //! own with a [`Snapshots`] sink among its sinks, and on each frame takes
 //! [`Snapshots::latest`]: an [`crate::analysis::Analysis`] of everything so far (open-ended),
 //! which it retunes with [`crate::analysis::Analysis::update`] exactly as a recording's (the
-//! whole history re-analysed under the panel's profile; `tests/monitor.rs` checks that a
-//! retuned snapshot equals a fresh analysis, `tests/tune_live.rs` the window's numbers against
+//! whole history re-analysed under the panel's profile; `tests/it/monitor.rs` checks that a
+//! retuned snapshot equals a fresh analysis, `tests/it/tune_live.rs` the window's numbers against
 //! `analyze`). A change that needs the messages sampled again
 //! ([`crate::analysis::needs_resample`]: the rate, the topics) is refused while live, since the
 //! session keeps ticks, not messages; `tune` on the `--record` file makes it afterwards. A
 //! program without the monitor's thread can own a [`LiveSession`] and feed it itself.
 //!
 //! Fidelity: the same messages give the same numbers as `analyze` on a recording of them, tick
-//! by tick, to the bit (`tests/monitor.rs` publishes a sample recording through Zenoh and
+//! by tick, to the bit (`tests/it/monitor.rs` publishes a sample recording through Zenoh and
 //! compares with `analyze --out x.csv`), since every vital's stage is causal and computed from
 //! the same code on the same ticks.
 

@@ -1,6 +1,6 @@
 //! What each fuzz target (`fuzz/fuzz_targets/`) runs on its input, kept here so that
 //! `cargo test` replays the committed seeds through the same entry points as libFuzzer does
-//! (tests/fuzz_seeds.rs). An input may fail to read; it must never panic, hang or allocate a
+//! (tests/it/fuzz_seeds.rs). An input may fail to read; it must never panic, hang or allocate a
 //! size it claims, and what reads must keep what the readers promise, which the functions here
 //! assert.
 //!

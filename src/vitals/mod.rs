@@ -11,7 +11,7 @@
 //! defaults and units come from its own [`ParamSpec`] table, the shape of its P curve from its
 //! [`Curve`], and the profile, the analysis cache, the CSV columns, the Rerun entities and
 //! colours, the tuning panel and `fit` all follow from that. `docs/vitals.md` ("Adding a
-//! vital") walks through it, and `tests/sixth_vital.rs` holds a test-only vital added that way.
+//! vital") walks through it, and `tests/it/sixth_vital.rs` holds a test-only vital added that way.
 
 mod curve;
 mod goal_progress;

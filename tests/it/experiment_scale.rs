@@ -1,11 +1,11 @@
 //! The experiment window at scale: 20 one-hour runs at 1 Hz (the paper's rate) in memory, a
 //! change of a constant re-analyses all 20 and reaches a viewer store, experiment plots
-//! included, in under 50 ms; the session stays under 1 GB resident. One test in its own binary,
-//! so that the resident size is this session's alone.
+//! included, in under 50 ms; the session stays under 1 GB resident. It runs alone in a process of
+//! its own (`common::run_alone!`), so that the resident size is this session's alone.
 
 #![cfg(feature = "gui")]
 
-mod common;
+use crate::common;
 
 use std::time::Instant;
 
@@ -23,6 +23,7 @@ fn peak_rss_bytes() -> Option<u64> {
 
 #[test]
 fn a_change_reaches_the_store_for_20_one_hour_runs_in_under_50_ms_within_1_gb() {
+    common::run_alone!(a_change_reaches_the_store_for_20_one_hour_runs_in_under_50_ms_within_1_gb);
     let profile = Profile::built_in("husky").expect("husky");
     assert_eq!(profile.sampling.rate_hz, 1.0);
     let experiment = robot_vitals::testkit::ticks::patrol_experiment(20, 3600.0, 1.0, &profile);

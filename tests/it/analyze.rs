@@ -1,7 +1,8 @@
 //! `analyze` on recordings the tests write: the numbers against the paper's formulas, the
 //! unobserved vitals, the fixed goal, the CSV and JSON, and the exit codes.
 
-mod common;
+use crate::common;
+use crate::common::husky;
 
 use std::path::Path;
 use std::process::Command;
@@ -10,10 +11,6 @@ use common::Drive;
 use robot_vitals::analysis::{Analysis, analyse_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::vitals::{REGISTRY, logistic};
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn analyse(path: &Path, profile: &Profile) -> Analysis {
     analyse_file(path, profile, &mut |_| {}).expect("analyse").1

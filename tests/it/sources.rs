@@ -9,11 +9,11 @@ use robot_vitals::profile::{Profile, SETTINGS};
 use robot_vitals::vitals::{self, ParamKind, ParamSpec};
 
 const PROFILES: &[(&str, &str)] = &[
-    ("husky", include_str!("../profiles/husky.yaml")),
-    ("turtlebot", include_str!("../profiles/turtlebot.yaml")),
+    ("husky", include_str!("../../profiles/husky.yaml")),
+    ("turtlebot", include_str!("../../profiles/turtlebot.yaml")),
 ];
 
-const DOCS: &str = include_str!("../docs/vitals.md");
+const DOCS: &str = include_str!("../../docs/vitals.md");
 
 /// A default as the docs and the comments write it: `true`/`false` for a flag, else Rust's
 /// shortest form (`-6`, `0.4`).

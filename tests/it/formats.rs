@@ -9,14 +9,14 @@
 //! the health) through [`analyse_file`] with the Husky profile, and the binary's `inspect`
 //! and `analyze` exit 0 on each, `inspect` naming every topic, its type and the role it fills.
 
-mod common;
+use crate::common;
+use crate::common::husky;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use common::run;
 use robot_vitals::analysis::{Analysis, Observability, analyse_file};
-use robot_vitals::profile::Profile;
 use robot_vitals::recording::messages::LaserScan;
 use robot_vitals::recording::{self, Encoding, Format, RosType};
 use robot_vitals::testkit::bag::{ConnectionRecords, Options};
@@ -365,10 +365,6 @@ fn write_bag(messages: &[Message]) -> Vec<u8> {
 }
 
 // ---- helpers ----
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn index(id: &str) -> usize {
     REGISTRY.iter().position(|v| v.id() == id).expect("vital id")

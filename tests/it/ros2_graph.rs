@@ -20,6 +20,7 @@
 
 #![cfg(all(feature = "live", unix))]
 
+use crate::common;
 use std::io::{BufRead as _, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -38,12 +39,7 @@ fn sample(name: &str) -> PathBuf {
 
 /// The venv's Python, when it has what the scripts import.
 fn python() -> Option<PathBuf> {
-    let venv = std::env::var_os("ROBOT_VITALS_VENV")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/robot-vitals/venv")))?;
-    let python = venv.join("bin/python");
-    let ok = Command::new(&python).args(["-c", "import zenoh, mcap, xxhash"]).output().ok()?.status.success();
-    ok.then_some(python)
+    common::venv_python_with("zenoh, mcap, xxhash")
 }
 
 /// One test at a time: each runs a router, the robot's nodes, a graph reader and the monitor,

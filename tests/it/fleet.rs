@@ -5,6 +5,7 @@
 //! script and Ray driver run for real (the Ray and DuckDB ones where the Python packages are
 //! installed; `.ci/run` installs them).
 
+use crate::common;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -333,9 +334,7 @@ fn csv_cell(column: &dyn Array, k: usize) -> String {
 /// (`$ROBOT_VITALS_VENV`, else `~/.cache/robot-vitals/venv`, as `.ci/run` makes it), else
 /// `python3` on PATH.
 fn python_with(modules: &str) -> Option<PathBuf> {
-    let venv = std::env::var_os("ROBOT_VITALS_VENV")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/robot-vitals/venv")));
+    let venv = common::venv();
     let candidates = venv.map(|v| v.join("bin/python")).into_iter().chain([PathBuf::from("python3")]);
     candidates.into_iter().find(|py| {
         Command::new(py)

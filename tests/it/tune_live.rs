@@ -8,7 +8,7 @@
 
 #![cfg(all(feature = "gui", feature = "live"))]
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,16 +2,12 @@
 //! levels (the paper's Fig. Exp I), a corrupt file must be reported and skipped, and the CSV,
 //! the plot and the command line must hold what they say.
 
+use crate::common::husky;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use robot_vitals::batch::{self, BatchOptions};
-use robot_vitals::profile::Profile;
 use robot_vitals::sim::{self, SimConfig};
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn run_batch(dir: &Path) -> batch::BatchResult {
     let files = batch::collect_recordings(&[dir.to_owned()]).expect("recordings");

@@ -3,8 +3,9 @@
 //! it is killed and fails) with exit 1 and a message that names what is wrong, or exit 0, and
 //! its peak resident memory (the child's `ru_maxrss`) must stay under [`MEMORY_BYTES`]. Where
 //! the bound is about what one read holds, the read is also run in this process and its peak
-//! heap measured by the counting allocator below, under a rayon pool of 16 threads: the budget
-//! does not grow with the cores.
+//! heap measured by the test binary's counting allocator (`common::alloc`), under a rayon pool
+//! of 16 threads: the budget does not grow with the cores. Each test runs alone in a process of
+//! its own (`common::run_alone!`), so that the heap and what its children inherit are its own.
 //!
 //! The measurements, for comparison: 5.6 GB and an abort (40 chunk infos for one
 //! chunk), 1.07 GB on 2 cores and about 16 GiB on 16 (16 chunks of 256 MiB), 43 s for 4 000
@@ -13,13 +14,13 @@
 
 #![cfg(unix)]
 
-mod hostile_files;
+use crate::common;
+use crate::hostile_files;
 
-use std::alloc::{GlobalAlloc, Layout, System};
+use crate::common::alloc::peak_heap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use hostile_files as cases;
@@ -32,64 +33,11 @@ const LIMIT: Duration = Duration::from_secs(20);
 /// The memory bound for every row, bytes.
 const MEMORY_BYTES: u64 = 500_000_000;
 
-// ---- the heap in use, and its peak, over every thread ----
-
-struct Counting;
-
-static IN_USE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is passed straight to the system allocator; the bookkeeping is two atomics,
-// which neither allocate nor unwind.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract is passed on unchanged.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let now = IN_USE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(now, Ordering::Relaxed);
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) };
-        IN_USE.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-    // A large block grows in place (glibc moves its pages with mremap, it does not copy them),
-    // so a realloc counts as its growth only.
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // SAFETY: as above.
-        let p = unsafe { System.realloc(ptr, layout, new_size) };
-        if !p.is_null() {
-            if new_size >= layout.size() {
-                let grow = new_size - layout.size();
-                let now = IN_USE.fetch_add(grow, Ordering::Relaxed) + grow;
-                PEAK.fetch_max(now, Ordering::Relaxed);
-            } else {
-                IN_USE.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
-            }
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
 /// One case at a time: the heap's peak is the whole process's, and the cases are large.
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Runs `f` and gives its result with the peak heap it added over what was in use before.
-fn peak_heap<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let base = IN_USE.load(Ordering::Relaxed);
-    PEAK.store(base, Ordering::Relaxed);
-    let out = f();
-    (out, PEAK.load(Ordering::Relaxed).saturating_sub(base))
 }
 
 /// Reads every topic of the recording at `path` on a pool of 16 threads, as a 16-core machine
@@ -208,6 +156,7 @@ fn analyze(path: &Path) -> Run {
 
 #[test]
 fn forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once() {
+    common::run_alone!(forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::bag_repeated_chunk_infos(dir.path(), 256 * MIB, 40);
@@ -222,6 +171,7 @@ fn forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once() {
 
 #[test]
 fn bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning() {
+    common::run_alone!(bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     // Three chunks of 200 MiB of wanted messages, each overlapping the next in time: merged in
@@ -236,6 +186,7 @@ fn bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning() {
 
 #[test]
 fn sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores() {
+    common::run_alone!(sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_large_chunks(dir.path(), 16, 256 * MIB);
@@ -252,6 +203,7 @@ fn sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores() {
 
 #[test]
 fn one_chunk_listed_twenty_thousand_times_is_decompressed_once() {
+    common::run_alone!(one_chunk_listed_twenty_thousand_times_is_decompressed_once);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_repeated_chunk(dir.path(), 10 * MIB, 20_000);
@@ -263,6 +215,7 @@ fn one_chunk_listed_twenty_thousand_times_is_decompressed_once() {
 
 #[test]
 fn topics_are_merged_by_hash_map_and_refused_past_the_bound() {
+    common::run_alone!(topics_are_merged_by_hash_map_and_refused_past_the_bound);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let max = robot_vitals::recording::budget::MAX_TOPICS;
@@ -286,6 +239,7 @@ fn topics_are_merged_by_hash_map_and_refused_past_the_bound() {
 
 #[test]
 fn a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard() {
+    common::run_alone!(a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let manifest = cases::manifest(dir.path(), 100_000);
@@ -307,6 +261,7 @@ fn a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard() {
 
 #[test]
 fn links_to_dot_and_fifos_neither_loop_nor_block_a_walk() {
+    common::run_alone!(links_to_dot_and_fifos_neither_loop_nor_block_a_walk);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let exp = cases::symlink_loops(dir.path());
@@ -326,6 +281,7 @@ fn links_to_dot_and_fifos_neither_loop_nor_block_a_walk() {
 
 #[test]
 fn metadata_yaml_may_name_only_files_inside_its_directory() {
+    common::run_alone!(metadata_yaml_may_name_only_files_inside_its_directory);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let outside = cases::mcap_named(dir.path(), "x.mcap", cases::ODOM);
@@ -341,6 +297,7 @@ fn metadata_yaml_may_name_only_files_inside_its_directory() {
 
 #[test]
 fn a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind() {
+    common::run_alone!(a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::db3_zstd_listed(dir.path(), 40);
@@ -374,6 +331,7 @@ fn a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind() {
 
 #[test]
 fn batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once() {
+    common::run_alone!(batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let results = cases::huge_partition(dir.path());
@@ -383,6 +341,7 @@ fn batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once() {
 
 #[test]
 fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
+    common::run_alone!(log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     // 20 s of data, 20 ticks: the tick after the last would pass u64::MAX, and ends the grid.
@@ -401,6 +360,7 @@ fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
 
 #[test]
 fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator() {
+    common::run_alone!(scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator);
     // The bounds are the release binary's; unoptimised, 30 million beams take longer
     // than 20 s to decode alone.
     if cfg!(debug_assertions) {
@@ -421,6 +381,7 @@ fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estima
 
 #[test]
 fn an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept() {
+    common::run_alone!(an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::rosbag2_listing(dir.path(), "bag", "bag_0.mcap");
@@ -433,6 +394,7 @@ fn an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept() {
 
 #[test]
 fn written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines() {
+    common::run_alone!(written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines);
     let _one = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_named(dir.path(), "drive\nrobot:\n  name: injected\n.mcap", "/odom\x7f");
@@ -452,6 +414,7 @@ fn written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines
 #[test]
 #[ignore = "writes the cases to $ROBOT_VITALS_HOSTILE_DIR for measuring another binary"]
 fn write_the_cases() {
+    common::run_alone!(write_the_cases);
     let Some(dir) = std::env::var_os("ROBOT_VITALS_HOSTILE_DIR").map(PathBuf::from) else { return };
     std::fs::create_dir_all(&dir).unwrap();
     cases::bag_repeated_chunk_infos(&dir, 256 * MIB, 40);

@@ -3,8 +3,11 @@
 //! CSV, the health, `fit`, the Rerun entities and the tuning panel.
 //!
 //! It is a test-only vital: the turn rate |Δψ|/Δ of the fused odometry, whose P rises past
-//! 1 rad/s (a robot spinning on the spot). Every test in this binary registers it first.
+//! 1 rad/s (a robot spinning on the spot). A vital is installed for the rest of the process, so
+//! every test here runs alone in a process of its own (`common::run_alone!`) and registers it
+//! first.
 
+use crate::common;
 use std::path::Path;
 use std::sync::Once;
 
@@ -128,6 +131,7 @@ fn turn_rates(ticks: &Ticks) -> Vec<Option<f64>> {
 
 #[test]
 fn it_is_registered_after_the_papers_five_and_a_second_install_is_refused() {
+    common::run_alone!(it_is_registered_after_the_papers_five_and_a_second_install_is_refused);
     register();
     let ids: Vec<_> = vitals::registry().iter().map(|v| v.id()).collect();
     assert_eq!(ids, ["goal_progress", "jerk", "localisation", "velocity", "laser_noise", "spin"]);
@@ -136,6 +140,7 @@ fn it_is_registered_after_the_papers_five_and_a_second_install_is_refused() {
 
 #[test]
 fn the_csv_has_its_columns_with_its_signal_and_curve() {
+    common::run_alone!(the_csv_has_its_columns_with_its_signal_and_curve);
     let dir = tempfile::tempdir().unwrap();
     let analysis = patrol(dir.path());
     let mut out = Vec::new();
@@ -166,6 +171,7 @@ fn the_csv_has_its_columns_with_its_signal_and_curve() {
 
 #[test]
 fn the_health_combines_it_with_the_others() {
+    common::run_alone!(the_health_combines_it_with_the_others);
     let (profile, _, with) = sample("nominal.mcap");
     let mut without_profile = profile.clone();
     without_profile.vitals.entry("spin".into()).or_default().enabled = false;
@@ -197,6 +203,7 @@ fn the_health_combines_it_with_the_others() {
 
 #[test]
 fn the_profile_writes_and_reads_its_constants() {
+    common::run_alone!(the_profile_writes_and_reads_its_constants);
     register();
     let mut profile = Profile::built_in("husky").unwrap();
     profile.set_param(&Spin, "b", 0.7);
@@ -212,6 +219,7 @@ fn the_profile_writes_and_reads_its_constants() {
 
 #[test]
 fn fit_moves_its_curve_like_any_other() {
+    common::run_alone!(fit_moves_its_curve_like_any_other);
     let (profile, _, nominal) = sample("nominal.mcap");
     let options = robot_vitals::fit::FitOptions { min_events: 5, ..Default::default() };
     let fitted = robot_vitals::fit::fit_nominal(&[&nominal], &profile, &options);
@@ -234,6 +242,7 @@ fn fit_moves_its_curve_like_any_other() {
 #[cfg(feature = "viz")]
 #[test]
 fn the_viewer_gets_its_three_series_and_their_styles() {
+    common::run_alone!(the_viewer_gets_its_three_series_and_their_styles);
     let (_, info, analysis) = sample("nominal.mcap");
     let paths: Vec<String> =
         robot_vitals::viz::series(&analysis, None).unwrap().into_iter().map(|s| s.path).collect();
@@ -254,6 +263,7 @@ fn the_viewer_gets_its_three_series_and_their_styles() {
 #[cfg(feature = "gui")]
 #[test]
 fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
+    common::run_alone!(the_panel_shows_its_constants_and_an_edit_reanalyses_it);
     use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable as _;
     use rerun::external::egui;
@@ -310,6 +320,7 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
 
 #[test]
 fn grown_a_tick_at_a_time_it_gives_the_whole_series_values() {
+    common::run_alone!(grown_a_tick_at_a_time_it_gives_the_whole_series_values);
     // As `monitor` grows an analysis: the stages of each new tick alone (`signal_from`,
     // `event_from`) must be the whole series' values at those ticks.
     let dir = tempfile::tempdir().expect("tempdir");
@@ -339,7 +350,8 @@ fn grown_a_tick_at_a_time_it_gives_the_whole_series_values() {
 
 #[test]
 fn docs_show_this_vital_verbatim() {
-    let docs = include_str!("../docs/vitals.md");
+    common::run_alone!(docs_show_this_vital_verbatim);
+    let docs = include_str!("../../docs/vitals.md");
     let this = include_str!("sixth_vital.rs");
     let section =
         docs.split("## Adding a vital").nth(1).expect("docs/vitals.md has an 'Adding a vital' section");

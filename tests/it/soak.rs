@@ -11,49 +11,13 @@
 
 #![cfg(feature = "live")]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use crate::common::alloc::held_bytes;
 
 use robot_vitals::live::engine::MIN_HISTORY_S;
 use robot_vitals::live::{LiveSession, Stamps};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::messages::encode_cdr;
 use robot_vitals::testkit::messages::{self as build, Cdr, Wire};
-
-// ---- the bytes held by this thread: allocated less freed ----
-
-struct Counting;
-
-thread_local! {
-    static HELD: Cell<i64> = const { Cell::new(0) };
-}
-
-// SAFETY: every call is passed straight to the system allocator; the bookkeeping only touches a
-// const-initialised thread-local `Cell`, which neither allocates nor unwinds.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = HELD.try_with(|h| h.set(h.get() + layout.size() as i64));
-        // SAFETY: the caller's contract is passed on unchanged.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        let _ = HELD.try_with(|h| h.set(h.get() - layout.size() as i64));
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = HELD.try_with(|h| h.set(h.get() + new_size as i64 - layout.size() as i64));
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-fn held_bytes() -> i64 {
-    HELD.with(Cell::get)
-}
 
 // ---- the robot ----
 

@@ -3,7 +3,7 @@
 //! directory) is refused with exit code 2 before anything is read, and the input is left as it
 //! was; and an output written elsewhere leaves no temporary file beside it.
 
-mod common;
+use crate::common;
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};

@@ -40,7 +40,7 @@ fn killing_the_program_mid_save_never_leaves_a_truncated_or_missing_profile() {
     let mut seen = [0usize; 2];
     for round in 0..25 {
         let mut child = Command::new(&exe)
-            .args(["--exact", "child_saves_in_a_loop", "--nocapture", "--test-threads=1"])
+            .args(["--exact", "save_atomic::child_saves_in_a_loop", "--nocapture", "--test-threads=1"])
             .env(CHILD_ENV, &path)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())

@@ -7,22 +7,18 @@
 //! a damaged page, empty, a listed file missing) are errors naming the file and what is
 //! wrong, through the library and the binary; `inspect` and `batch` take `.db3` bags.
 
-mod common;
+use crate::common;
+use crate::common::husky;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{assert_same_series, run};
 use robot_vitals::analysis::{Analysis, analyse_file};
-use robot_vitals::profile::Profile;
 use robot_vitals::recording::{self, Format};
 use robot_vitals::sim::{self, Scenario, SimConfig};
 use robot_vitals::testkit::Message;
 use robot_vitals::testkit::db3::{self as kit, Compression, Layout, Options};
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn analyse(path: &Path) -> Analysis {
     analyse_file(path, &husky(), &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", path.display())).1

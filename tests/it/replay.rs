@@ -5,7 +5,7 @@
 
 #![cfg(feature = "viz")]
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::process::Command;

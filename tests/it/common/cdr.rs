@@ -1,5 +1,5 @@
 //! An independent CDR decoder, from the rules of OMG CDR as ROS 2 writes it, for the tests that
-//! check what the tool publishes or exports (tests/export_mcap.rs, tests/monitor.rs) without
+//! check what the tool publishes or exports (tests/it/export_mcap.rs, tests/it/monitor.rs) without
 //! the tool's own decoder.
 
 /// A CDR little-endian body: every primitive aligned to its size from the start of the body

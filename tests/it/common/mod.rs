@@ -12,6 +12,7 @@ use robot_vitals::testkit::messages::{self as build, Cdr, Wire};
 use robot_vitals::testkit::{self, Message, Schema};
 use robot_vitals::vitals::REGISTRY;
 
+pub mod alloc;
 pub mod cdr;
 #[cfg(feature = "gui")]
 pub mod viewer;
@@ -20,6 +21,68 @@ pub mod zenoh;
 
 /// One message to write: the kit's, its log time 10⁹ s after the epoch plus the drive's time.
 pub type Msg = Message;
+
+/// The built-in Husky profile, the one most tests analyse with.
+pub fn husky() -> robot_vitals::profile::Profile {
+    robot_vitals::profile::Profile::built_in("husky").expect("built-in husky")
+}
+
+/// The tools' virtual environment: `$ROBOT_VITALS_VENV`, else `~/.cache/robot-vitals/venv`, as
+/// `.ci/run` makes it.
+pub fn venv() -> Option<std::path::PathBuf> {
+    std::env::var_os("ROBOT_VITALS_VENV").map(std::path::PathBuf::from).or_else(|| {
+        std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".cache/robot-vitals/venv"))
+    })
+}
+
+/// The virtual environment's Python interpreter, when it can import `modules` (`"a, b"`).
+pub fn venv_python_with(modules: &str) -> Option<std::path::PathBuf> {
+    let python = venv()?.join("bin/python");
+    let ok = Command::new(&python).args(["-c", &format!("import {modules}")]).output().ok()?.status.success();
+    ok.then_some(python)
+}
+
+/// The variable that names the one test a process of this binary was started to run.
+const ALONE_VAR: &str = "ROBOT_VITALS_TEST_ALONE";
+
+/// Whether the calling test is to run its body in this process: true in a process of this binary
+/// started to run that test alone; elsewhere it starts that process, waits for it, fails if the
+/// test failed there (or was not found), and gives false.
+///
+/// For a test that measures the whole process (its heap, its resident size, what its children
+/// inherit) and so must not share it with the binary's other tests, which run beside it on
+/// other threads. `module_path` is the caller's `module_path!()`; [`run_alone!`] passes both.
+pub fn alone(module_path: &str, test: &str) -> bool {
+    let module = module_path.split_once("::").map_or(module_path, |(_, m)| m);
+    let name = format!("{module}::{test}");
+    if std::env::var(ALONE_VAR).is_ok_and(|v| v == name) {
+        return true;
+    }
+    let exe = std::env::current_exe().expect("this test binary");
+    let out = Command::new(exe)
+        .args([name.as_str(), "--exact", "--include-ignored", "--test-threads=1", "--nocapture"])
+        .env(ALONE_VAR, &name)
+        .output()
+        .expect("run the test alone");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{name}, run alone, failed:\n{stdout}\n{stderr}");
+    // A filter that matched nothing passes too: make sure the test ran.
+    assert!(stdout.contains("1 passed"), "{name} did not run alone:\n{stdout}");
+    eprint!("{stderr}");
+    false
+}
+
+/// Runs the rest of the calling test [`alone`] in a process of its own: `run_alone!(test_name)`
+/// at its top, with the test's own function name.
+macro_rules! run_alone {
+    ($test:ident) => {
+        if !$crate::common::alone(module_path!(), stringify!($test)) {
+            return;
+        }
+    };
+}
+pub(crate) use run_alone;
 
 /// Log time of `t_s` seconds into a drive: the drives start 10⁹ s after the epoch.
 fn log_time_ns(t_s: f64) -> u64 {

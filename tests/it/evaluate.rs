@@ -2,7 +2,7 @@
 //! events and fault windows; the Jonckheere–Terpstra test against an independent computation;
 //! and the command end to end on a small simulated experiment with faults.
 
-mod common;
+use crate::common;
 
 use std::ffi::OsStr;
 
@@ -232,7 +232,7 @@ fn a_profile_compared_on_the_same_runs_scores_as_if_evaluated_alone() {
         exp.as_os_str(),
     ]);
     assert_eq!(code, 0, "{out}\n{err}");
-    let husky = include_str!("../profiles/husky.yaml");
+    let husky = include_str!("../../profiles/husky.yaml");
     let cartesian =
         husky.replace("range_image: true ", "range_image: false").replace("    b: 6.914 ", "    b: 1.0 ");
     assert_eq!(cartesian.matches("false").count(), husky.matches("false").count() + 1);

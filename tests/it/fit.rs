@@ -5,6 +5,7 @@
 //! runs must raise far fewer there, still catch a stall, wheel slip and a failing laser, save
 //! to a YAML file that says where it came from, and the command line must report the change.
 
+use crate::common::husky;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -24,10 +25,6 @@ const FIT_SEEDS: [u64; 4] = [1, 2, 3, 4];
 const HELD_OUT_SEEDS: [u64; 2] = [11, 12];
 /// The health sums a 10-tick window, so an alarm can trail its fault by up to 10 s.
 const HEALTH_LAG_S: f64 = 10.0;
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn robot(scenario: &str, seed: u64) -> SimConfig {
     SimConfig {

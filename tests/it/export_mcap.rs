@@ -5,7 +5,8 @@
 //! `rerun mcap check` (the last two where installed: `.ci/run` installs them), every value equal
 //! to the CSV export's, tick by tick.
 
-mod common;
+use crate::common;
+use crate::common::husky;
 
 use common::cdr::{CdrReader, decode_float64};
 
@@ -17,16 +18,11 @@ use robot_vitals::analysis::{Analysis, analyse_file};
 use robot_vitals::export::diagnostics::{self, Level};
 use robot_vitals::export::mcap::{DIAGNOSTICS_TOPIC, float_topics};
 use robot_vitals::inputs::Input;
-use robot_vitals::profile::Profile;
 use robot_vitals::recording::RecordingInfo;
 use robot_vitals::vitals::REGISTRY;
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name)
-}
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
 }
 
 /// Runs `analyze` and asserts it succeeded; its standard output.
@@ -589,13 +585,7 @@ fn a_silent_input_makes_its_ticks_stale() {
 /// The Python interpreter of the tools' virtual environment (`$ROBOT_VITALS_VENV`, else
 /// `~/.cache/robot-vitals/venv`, as `.ci/run` makes it), when it has `mcap` and `mcap_ros2`.
 fn python_with_mcap() -> Option<PathBuf> {
-    let venv = std::env::var_os("ROBOT_VITALS_VENV")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/robot-vitals/venv")))?;
-    let python = venv.join("bin/python");
-    let ok =
-        Command::new(&python).args(["-c", "import mcap, mcap_ros2.decoder"]).output().ok()?.status.success();
-    ok.then_some(python)
+    common::venv_python_with("mcap, mcap_ros2.decoder")
 }
 
 /// Decodes every message with `mcap_ros2.decoder.DecoderFactory` and prints one JSON line per

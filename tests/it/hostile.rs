@@ -7,8 +7,8 @@
 //! ROS 1 MCAP. Then one case each: an empty file, a wrong magic, a directory with no bag, a chunk
 //! whose CRC fails, a message shorter than its type, a scan claiming 4 billion ranges, a NaN goal.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use crate::common::alloc::largest_allocation;
+use crate::common::husky;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -22,48 +22,7 @@ use robot_vitals::recording::{Encoding, RecordingInfo, RosType, Warning};
 use robot_vitals::testkit::messages::{self as build, Cdr, Ros1, Wire};
 use robot_vitals::testkit::{self, Message, Schema};
 
-// ---- the largest single allocation on this thread, to show that a corrupt length sized none ----
-
-struct Counting;
-
-thread_local! {
-    static LARGEST: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: every call is passed straight to the system allocator; the bookkeeping only reads a
-// const-initialised thread-local `Cell`, which neither allocates nor unwinds.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = LARGEST.try_with(|l| l.set(l.get().max(layout.size())));
-        // SAFETY: the caller's contract is passed on unchanged.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = LARGEST.try_with(|l| l.set(l.get().max(new_size)));
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-/// Runs `f` and returns its result with the largest single allocation it made on this thread.
-fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    LARGEST.with(|l| l.set(0));
-    let out = f();
-    (out, LARGEST.with(Cell::get))
-}
-
 // ---- recordings ----
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 const T0_NS: u64 = 1_700_000_000_000_000_000;
 
@@ -128,7 +87,7 @@ fn shared(name: &str) -> Option<PathBuf> {
     }
 }
 
-/// The Jackal profile of the real recordings (see tests/real_recordings.rs), from the Husky's.
+/// The Jackal profile of the real recordings (see tests/it/real_recordings.rs), from the Husky's.
 fn jackal() -> Profile {
     let mut p = husky();
     p.topics.ekf_odometry = Some("/jackal_velocity_controller/odom".into());

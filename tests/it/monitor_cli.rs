@@ -6,6 +6,7 @@
 
 #![cfg(all(feature = "live", unix))]
 
+use crate::common;
 use std::io::{BufRead as _, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -174,12 +175,7 @@ fn check_rrd(rrd: &Path, csv: &str) {
 /// `~/.cache/robot-vitals/venv`, as `.ci/run` makes it), when it has `zenoh` (eclipse-zenoh) and
 /// `mcap`.
 fn python_with_zenoh() -> Option<PathBuf> {
-    let venv = std::env::var_os("ROBOT_VITALS_VENV")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/robot-vitals/venv")))?;
-    let python = venv.join("bin/python");
-    let ok = Command::new(&python).args(["-c", "import zenoh, mcap"]).output().ok()?.status.success();
-    ok.then_some(python)
+    common::venv_python_with("zenoh, mcap")
 }
 
 /// Another program's Zenoh publishing, as a robot's would be: `scripts/zenoh_play.py` (the

@@ -2,18 +2,14 @@
 //! analyses it, and the vital the scenario degrades must respond at the times it defines (and
 //! the others must not). Also the file itself: ROS 2 schemas, index, stamps, determinism.
 
+use crate::common::husky;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use robot_vitals::analysis::{Analysis, analyse_file};
-use robot_vitals::profile::Profile;
 use robot_vitals::sim::{self, Condition, Scenario, SimConfig, SimError, SimReport, Window};
 use robot_vitals::vitals::REGISTRY;
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
-}
 
 fn index(id: &str) -> usize {
     REGISTRY.iter().position(|v| v.id() == id).expect("vital id")

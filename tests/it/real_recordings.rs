@@ -5,7 +5,7 @@
 //! The recordings live in the shared data folder beside the clone (`../shared/data`), not in
 //! the project; where it is absent these tests say so and pass.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

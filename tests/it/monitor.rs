@@ -10,7 +10,8 @@
 
 #![cfg(feature = "live")]
 
-mod common;
+use crate::common;
+use crate::common::husky;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -25,17 +26,12 @@ use common::cdr::{CdrReader, decode_float64};
 use common::zenoh::{Recorded, free_port, key, loopback_options, messages, peer, replay};
 use robot_vitals::live::zenoh::{self, Wait as _};
 use robot_vitals::live::{self, KeyFormat, LiveSession, MonitorOptions, MonitorReport, Stamps};
-use robot_vitals::profile::Profile;
 use robot_vitals::recording::RosType;
 
 const SAMPLES: [&str; 5] = ["nominal", "laser_noise", "uneven_terrain", "high_friction", "stuck"];
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(format!("{name}.mcap"))
-}
-
-fn husky() -> Profile {
-    Profile::built_in("husky").expect("built-in husky")
 }
 
 /// `analyze <recording> --out x.csv` through the binary, as a user runs it.
@@ -365,7 +361,7 @@ fn a_stuck_robot_through_the_monitor_raises_and_clears_the_alarm_as_the_rule_say
     std::thread::sleep(Duration::from_millis(1500));
     let _ = m.stop();
     session.close().wait().expect("close");
-    // One Bool a tick, each the CSV's alarm column (tests/alarm.rs checks that column against
+    // One Bool a tick, each the CSV's alarm column (tests/it/alarm.rs checks that column against
     // the rule's definition), so every rise and fall is where the rule puts it.
     let published = alarms(&got);
     let expected: Vec<bool> = offline_rows.iter().map(|r| !r["alarm"].is_empty()).collect();
