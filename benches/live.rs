@@ -14,6 +14,9 @@
 //!   health (on the wire and back); p50, p99 and max over the first and the last five minutes,
 //!   printed to stderr, so that growth with the history would show.
 
+// A benchmark that cannot set up panics: that is its report.
+#![allow(clippy::unwrap_used)]
+
 use std::path::PathBuf;
 use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
@@ -24,22 +27,10 @@ use robot_vitals::live::zenoh::{self, Wait as _};
 use robot_vitals::live::{LiveSession, Stamps, keys, publish};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::{self, RosType};
-use robot_vitals::sim::{self, Condition, Scenario, SimConfig};
 
-/// The one-hour patrol, simulated on first use (as `read.rs` does).
+/// The one-hour patrol, simulated on first use.
 fn patrol_hour() -> PathBuf {
-    let dir = std::env::temp_dir().join("robot-vitals-bench");
-    let path = dir.join("patrol_1h.mcap");
-    if !path.is_file() {
-        std::fs::create_dir_all(&dir).expect("bench cache directory");
-        let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
-        config.duration_s = Some(3600.0);
-        let partial = dir.join("patrol_1h.mcap.partial");
-        eprintln!("simulating the one-hour patrol into {} (once)", path.display());
-        sim::simulate(&config, &partial).expect("simulate the one-hour patrol");
-        std::fs::rename(&partial, &path).expect("move the recording into the cache");
-    }
-    path
+    robot_vitals::testkit::cached_patrol_hour()
 }
 
 type Message = (String, String, u64, Vec<u8>);

@@ -1,6 +1,6 @@
 //! Reading to ticks on the one-hour reference patrol (issue 3: at least 10× faster than the
 //! official Python readers, `benches/python_reference.py`): open the recording and sample the
-//! husky profile's topics onto a 10 Hz grid, the path `analyse_file` takes up to the
+//! husky profile's topics onto a 10 Hz grid, the path `analyze_file` takes up to the
 //! [`Ticks`](robot_vitals::inputs::Ticks). Reported twice: as MB/s of the file and as
 //! messages/s on the mapped topics.
 //!
@@ -16,31 +16,18 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use robot_vitals::analysis::analyse_file;
+use robot_vitals::analysis::analyze_file;
 use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording;
 use robot_vitals::sampling;
-use robot_vitals::sim::{self, Condition, Scenario, SimConfig};
 
 /// The one-hour patrol, simulated on first use.
 fn patrol_hour() -> PathBuf {
-    let dir = std::env::temp_dir().join("robot-vitals-bench");
-    let path = dir.join("patrol_1h.mcap");
-    if !path.is_file() {
-        std::fs::create_dir_all(&dir).expect("bench cache directory");
-        let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
-        config.duration_s = Some(3600.0);
-        // Write beside the cache file and rename, so that an interrupted run leaves no half file.
-        let partial = dir.join("patrol_1h.mcap.partial");
-        eprintln!("simulating the one-hour patrol into {} (once)", path.display());
-        sim::simulate(&config, &partial).expect("simulate the one-hour patrol");
-        std::fs::rename(&partial, &path).expect("move the recording into the cache");
-    }
-    path
+    robot_vitals::testkit::cached_patrol_hour()
 }
 
-/// What `analyse_file` does before the vitals: open, then sample.
+/// What `analyze_file` does before the vitals: open, then sample.
 fn read_to_ticks(path: &Path, profile: &Profile) -> Ticks {
     let mut recording = recording::open(path).expect("open the patrol");
     sampling::sample(recording.as_mut(), profile, &mut |_| {}).expect("sample the patrol")
@@ -103,7 +90,7 @@ fn bench(c: &mut Criterion) {
     analyze.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     analyze.throughput(Throughput::Bytes(size));
     analyze.bench_function("patrol_1h", |b| {
-        b.iter(|| analyse_file(&path, &husky, &mut |_| {}).expect("analyse the patrol").1.len())
+        b.iter(|| analyze_file(&path, &husky, &mut |_| {}).expect("analyse the patrol").1.len())
     });
     analyze.finish();
 }

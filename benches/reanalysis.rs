@@ -5,45 +5,14 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robot_vitals::analysis::Analysis;
-use robot_vitals::inputs::{Input, InputStatus, Ticks};
+use robot_vitals::inputs::Ticks;
 use robot_vitals::profile::Profile;
-use robot_vitals::recording::{Pose2, Scan};
 use robot_vitals::vitals::{self, Stage};
 
 /// One hour of a patrol between (0, 0) and (20, 0) at 0.5 m/s, ticks at 10 Hz, a 541-beam scan
-/// per tick and the IMU at 50 Hz: the inputs as the sampler leaves them.
+/// per tick and the IMU at 50 Hz: the inputs as the sampler leaves them (the test kit's patrol).
 fn patrol_hour() -> Ticks {
-    let rate_hz = 10.0;
-    let n = (3600.0 * rate_hz) as usize;
-    let dt = 1.0 / rate_hz;
-    let start_ns = 1_750_000_000_000_000_000u64;
-    let mut t = Ticks { start_ns, dt_s: dt, ..Default::default() };
-    for k in 0..n {
-        let s = k as f64 * dt * 0.5;
-        let leg = (s / 20.0) as u64;
-        let along = s % 20.0;
-        let x = if leg.is_multiple_of(2) { along } else { 20.0 - along };
-        let wobble = (k as f64 * 0.01).sin() * 0.02;
-        t.ekf.push(Some(Pose2 { x, y: wobble, yaw: 0.0 }));
-        t.raw.push(Some(Pose2 { x: x + wobble, y: 0.0, yaw: 0.0 }));
-        t.goal.push(Some(if leg.is_multiple_of(2) { [20.0, 0.0] } else { [0.0, 0.0] }));
-        let ranges = (0..541).map(|i| 3.0 + ((i * 31 + k * 7) % 17) as f32 * 0.01).collect();
-        t.scans.push(Scan {
-            angle_min: -2.356,
-            angle_increment: 0.008_72,
-            range_min: 0.05,
-            range_max: 20.0,
-            ranges,
-        });
-        t.scan.push(Some(k as u32));
-    }
-    for i in 0..(3600 * 50) {
-        t.imu_accel_z.push((start_ns + i * 20_000_000, 9.81 + ((i % 13) as f64 - 6.0) * 0.01));
-    }
-    t.end_ns = t.time_ns(n - 1);
-    t.last_goal_ns = Some(t.end_ns);
-    t.inputs = Input::ALL.iter().map(|i| (*i, InputStatus::Topic(i.role().into()))).collect();
-    t
+    robot_vitals::testkit::ticks::patrol(3600.0, 10.0, 0.5, None, 0)
 }
 
 fn bench(c: &mut Criterion) {

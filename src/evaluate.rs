@@ -9,6 +9,9 @@
 //! recording (cached stages), never a second read; so are the other profiles compared with it
 //! (`--compare`: the same figures under each, on the same runs). Runs that did not reach their goal are
 //! counted and listed; a run with no fault file counts for ρ and the trend only.
+//!
+//! Over 600 lines: detection, false alarms, delay and the Jonckheere–Terpstra test are one
+//! scoring of runs against their fault windows, each step a function of its own.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -431,7 +434,7 @@ pub fn load(
     let windows: Vec<Option<Vec<(f64, f64)>>> =
         files.iter().map(|f| crate::faults::read_fault_windows(f)).collect::<Result<_, _>>()?;
     let depth = batch::BatchOptions::default().label_depth;
-    let results = batch::analyse_all(files, profile, done, &|file: &Path, _info, analysis| {
+    let results = batch::analyze_all(files, profile, done, &|file: &Path, _info, analysis| {
         (file.to_owned(), batch::label(file, depth), analysis)
     });
     let (mut runs, mut failures) = (Vec::new(), Vec::new());

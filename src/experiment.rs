@@ -74,7 +74,7 @@ impl Experiment {
         done: &(dyn Fn() + Sync),
     ) -> Result<Self, ExperimentError> {
         let depth = batch::BatchOptions::default().label_depth;
-        let results = batch::analyse_all(files, profile, done, &|file: &Path, info, analysis| {
+        let results = batch::analyze_all(files, profile, done, &|file: &Path, info, analysis| {
             (file.to_owned(), info, analysis)
         });
         let mut out = Experiment { runs: Vec::new(), infos: Vec::new(), failures: Vec::new() };

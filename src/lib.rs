@@ -32,8 +32,10 @@
 //!   the alarm a robot acts on: the rule that raises it (`health.alarm`: the paper's level,
 //!   the suffering rule, a vital's persistence, a CUSUM) and the latch that holds it.
 //! - [`analysis`] ties these together for one recording and one profile, caching each stage so
-//!   that a changed constant recomputes only what depends on it; its series are named by
-//!   [`analysis::SeriesKey`] (vital and stage, P(suffering), health).
+//!   that a changed constant recomputes only what depends on it (one typed key per stage, one
+//!   pipeline for the whole series and for the ticks a live analysis adds, T_comp's search and
+//!   the summary beside it); its series are named by [`analysis::SeriesKey`] (vital and stage,
+//!   P(suffering), health).
 //! - [`report`] prints the summary and writes the per-tick CSV and JSON; [`export`] writes the
 //!   analysis as ROS messages (a tick as a `DiagnosticArray`, each series as `Float64`) into an
 //!   MCAP file, on the MCAP writer the simulator uses too; [`inspect`] lists a recording's topics
@@ -54,11 +56,14 @@
 //! - [`sim`] is a small kinematic simulator (a Husky or a TurtleBot3) that writes real ROS 2
 //!   MCAP recordings.
 //! - `testkit` (feature `testkit`, and in this crate's unit tests) writes the small recordings
-//!   the tests and fuzz seeds read: messages in either encoding, MCAP, ROS 1 bags, rosbag2
-//!   `.db3` files and directories.
-//! - `viz` (feature `viz`) turns an analysis into Rerun chunks; `app` (feature `gui`) is the
-//!   tuning window: the Rerun viewer with a side panel that retunes the profile live, over a
-//!   session (`app::tuner::Tuner`, one run or an [`experiment`]) that knows nothing of egui.
+//!   the tests and fuzz seeds read: messages in either encoding (the ROS 1 serializer is compiled
+//!   only for it), MCAP, ROS 1 bags, rosbag2 `.db3` files and directories.
+//! - `viz` (feature `viz`) turns an analysis into Rerun chunks and a layout (`viz::blueprint`,
+//!   each plot framed on its data by `viz::frames`); `app` (feature `gui`) is the tuning window:
+//!   the Rerun viewer with a side panel (`app::panel`) that retunes the profile live, over a
+//!   session (`app::tuner::Tuner`, one run or an [`experiment`]) that knows nothing of egui; what
+//!   the user asks is an `app::actions::Action`, carried out by the session, and every edit is a
+//!   step of `app::history` for undo and redo.
 //! - `live` (feature `live`) is `robot-vitals monitor`: the profile's topics subscribed over
 //!   Zenoh (`rmw_zenoh` or `zenoh-bridge-ros2dds` keys), sampled and analysed tick by tick as
 //!   they arrive ([`analysis::Analysis::extend`]) over a bounded history, the health published
@@ -72,11 +77,9 @@
 //!
 //! No module imports one that imports it back: the arrows above are the only direction.
 
-// Habits checked rather than remembered: no unsafe code in the product, and no `unwrap` (what a
-// file or the network holds is an error to report, never a panic; an invariant says why in an
-// `expect`). The unit tests are exempt.
+// No unsafe code in the product, and no way to allow it back (Cargo.toml's [lints] deny it and
+// `unwrap` on every target; the unit tests may unwrap, clippy.toml).
 #![cfg_attr(not(test), forbid(unsafe_code))]
-#![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
 pub mod alarm;
 pub mod analysis;

@@ -18,6 +18,9 @@
 //! therefore reported when it arrives, whether or not a tick would have taken it, exactly as when
 //! every scan was decoded, and the scan held before it stays held. The other inputs are small
 //! and decoded on arrival.
+//!
+//! Over 600 lines: the sampler is one pass over the recording's messages onto the tick grid,
+//! with the rules for each role's message beside the pass that applies them.
 
 use std::collections::HashMap;
 
@@ -207,7 +210,31 @@ struct Sampler<'p> {
     path: &'p std::path::Path,
 }
 
-impl Sampler<'_> {
+impl<'p> Sampler<'p> {
+    /// No message seen yet, under `profile`: the grid starts on the first goal message when
+    /// `starts_on_goal`, and skipped messages are counted for the warnings when `collect`.
+    fn new(profile: &Profile, starts_on_goal: bool, collect: bool, path: &'p std::path::Path) -> Self {
+        Sampler {
+            dt_ns: 1e9 / profile.sampling.rate_hz,
+            start_ns: None,
+            starts_on_goal,
+            fixed_goal: profile.goal.map(|g| [g.x, g.y]),
+            goal_tolerance_m: profile.task.goal_tolerance,
+            ekf: None,
+            raw: None,
+            goal: None,
+            pending_scan: PendingScan::default(),
+            held_scan: None,
+            collect,
+            backwards: HashMap::new(),
+            bad: HashMap::new(),
+            used: HashMap::new(),
+            heard: [None; Input::ALL.len()],
+            full: None,
+            path,
+        }
+    }
+
     /// The log time of the next tick, once the grid has started and while it fits in 64 bits.
     ///
     /// Checked, where it wrapped: near `u64::MAX` (a corrupt log time) or with a Δ of years, the
@@ -408,25 +435,7 @@ pub fn sample(
     });
     let goal_has_messages = goal_from_topic && goal_topic.is_some_and(|t| t.message_count != Some(0));
     let run = |recording: &mut dyn Recording, starts_on_goal: bool, progress: &mut dyn FnMut(f64)| {
-        let mut sampler = Sampler {
-            dt_ns: 1e9 / profile.sampling.rate_hz,
-            start_ns: None,
-            starts_on_goal,
-            fixed_goal: profile.goal.map(|g| [g.x, g.y]),
-            goal_tolerance_m: profile.task.goal_tolerance,
-            ekf: None,
-            raw: None,
-            goal: None,
-            pending_scan: PendingScan::default(),
-            held_scan: None,
-            collect: true,
-            backwards: HashMap::new(),
-            bad: HashMap::new(),
-            used: HashMap::new(),
-            heard: [None; Input::ALL.len()],
-            full: None,
-            path: &info.path,
-        };
+        let mut sampler = Sampler::new(profile, starts_on_goal, true, &info.path);
         let topics: Vec<&str> = roles.iter().map(|(name, _)| name.as_str()).collect();
         // Each run starts with no message seen. Five topics at most: found by name, which
         // costs less than hashing it for every message.
@@ -524,25 +533,7 @@ impl LiveSampler {
             }
         }
         let goal_mapped = !profile.topic_candidates(Input::Goal).is_empty();
-        let sampler = Sampler {
-            dt_ns: 1e9 / profile.sampling.rate_hz,
-            start_ns: None,
-            starts_on_goal: goal_mapped,
-            fixed_goal: profile.goal.map(|g| [g.x, g.y]),
-            goal_tolerance_m: profile.task.goal_tolerance,
-            ekf: None,
-            raw: None,
-            goal: None,
-            pending_scan: PendingScan::default(),
-            held_scan: None,
-            collect: false,
-            backwards: HashMap::new(),
-            bad: HashMap::new(),
-            used: HashMap::new(),
-            heard: [None; Input::ALL.len()],
-            full: None,
-            path: std::path::Path::new("live"),
-        };
+        let sampler = Sampler::new(profile, goal_mapped, false, std::path::Path::new("live"));
         Self { sampler, topics, statuses, dt_s: 1.0 / profile.sampling.rate_hz }
     }
 

@@ -304,7 +304,7 @@ fn main() {
             let topics: Vec<String> = rec.info().topics.iter().map(|t| t.name.clone()).collect();
             let topics: Vec<&str> = topics.iter().map(String::as_str).collect();
             let outcome = rec.read(&topics, &mut |_| {}).expect("a seed reads");
-            let analysed = robot_vitals::analysis::analyse_file(&path, &husky, &mut |_| {});
+            let analysed = robot_vitals::analysis::analyze_file(&path, &husky, &mut |_| {});
             println!(
                 "{}: {} topics, {} messages, {} warning(s), analysis {}",
                 path.display(),

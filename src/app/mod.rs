@@ -9,6 +9,8 @@
 //! With `tune --live` the one run grows from a monitor on a thread of its own ([`live`]): each
 //! frame the tuner takes the newest snapshot of the analysis, if any, and sends it whole.
 
+pub mod actions;
+pub mod history;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod panel;
@@ -63,6 +65,10 @@ pub struct EmbeddedViewer {
     egui: egui::Context,
     stream: rerun::RecordingStream,
     announced: HashSet<String>,
+    /// Where the layout went, to frame the experiment's plots again; and the channel its
+    /// messages take, straight into the viewer's blueprint store.
+    layout: crate::viz::blueprint::Sent,
+    channel: LogSender,
 }
 
 impl ViewerSink for EmbeddedViewer {
@@ -94,6 +100,16 @@ impl ViewerSink for EmbeddedViewer {
         self.egui.request_repaint();
     }
 
+    fn reframe(&mut self, frames: &crate::viz::frames::Frames) {
+        // A frame that cannot be built leaves the plots as they are: the data is all there.
+        if let Ok(messages) = crate::viz::blueprint::reframe_messages(&self.layout, frames) {
+            for m in messages {
+                let _ = self.channel.send(DataSourceMessage::LogMsg(m));
+            }
+        }
+        self.egui.request_repaint();
+    }
+
     fn seek(&mut self, timeline: &'static str, time_ns: i64) {
         self.commands.send_system(SystemCommand::TimeControlCommands {
             store_id: self.store_id.clone(),
@@ -117,32 +133,8 @@ struct TuneApp {
 
 impl TuneApp {
     fn act(&mut self, actions: Vec<panel::Action>) {
-        use panel::Action;
         for action in actions {
-            let result = match action {
-                Action::Changed => {
-                    self.tuner.apply(&mut self.viewer).map(|_| ()).map_err(anyhow::Error::from)
-                }
-                Action::Save => self.tuner.save().map(|_| ()),
-                Action::SaveAs(path) => self.tuner.save_as(&path),
-                Action::Revert => {
-                    self.tuner.revert(&mut self.viewer).map(|_| ()).map_err(anyhow::Error::from)
-                }
-                Action::FitNominal => {
-                    self.tuner.fit_as_nominal(&mut self.viewer).map(|_| ()).map_err(anyhow::Error::from)
-                }
-                Action::Seek(start_s) => {
-                    self.tuner.seek_task(&mut self.viewer, start_s);
-                    Ok(())
-                }
-                Action::Select(index) => {
-                    self.tuner.select(index, &mut self.viewer).map_err(anyhow::Error::from)
-                }
-                Action::UseSuggestedTopics => {
-                    self.tuner.use_suggested_topics(&mut self.viewer).map(|_| ()).map_err(anyhow::Error::from)
-                }
-            };
-            if let Err(e) = result {
+            if let Err(e) = self.tuner.act(action, &mut self.viewer) {
                 self.tuner.status = format!("{e:#}");
             }
         }
@@ -162,7 +154,10 @@ impl eframe::App for TuneApp {
     fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
         // The viewer first: what the poll sends then reaches it in the order sent (see
         // `EmbeddedViewer`).
+        // Undo and redo before the viewer, which would take Ctrl+Z for its own layout's undo.
+        let keys = panel::shortcuts(ctx);
         self.viewer_app.logic(ctx, frame);
+        self.act(keys);
         if let Err(e) = self.tuner.poll(&mut self.viewer) {
             self.tuner.status = e.to_string();
         }
@@ -201,8 +196,8 @@ pub fn run(mut tuner: Tuner) -> anyhow::Result<()> {
     let rec = rerun::RecordingStreamBuilder::new(crate::viz::blueprint::APP_ID)
         .recording_name(crate::viz::recording_name(&tuner.info, tuner.analysis()))
         .buffered()?;
-    rec.set_sink(Box::new(ChannelSink(tx)));
-    tuner.layout().send(&rec)?;
+    rec.set_sink(Box::new(ChannelSink(tx.clone())));
+    let layout = tuner.layout().send(&rec)?;
     let first = tuner.full_update()?;
     let mut announced = HashSet::new();
     for (path, chunk) in &first {
@@ -248,6 +243,8 @@ pub fn run(mut tuner: Tuner) -> anyhow::Result<()> {
                 egui: cc.egui_ctx.clone(),
                 stream: stream_for_viewer,
                 announced,
+                layout,
+                channel: tx,
             };
             Ok(Box::new(TuneApp { viewer_app, viewer, tuner, panel: Default::default() }))
         }),

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::analysis::{Analysis, analyse_file};
+use crate::analysis::{Analysis, analyze_file};
 use crate::profile::Profile;
 use crate::recording::{self, RecordingInfo};
 use crate::stats::{FiveNumbers, PValueMethod, Spearman, spearman};
@@ -289,7 +289,7 @@ pub fn label(path: &Path, depth: usize) -> String {
 /// `done` is called as each file finishes (from any thread). A file whose read or analysis
 /// fails, or panics, gives a [`Failure`] in its place, never a stop. Results come in the order
 /// of `files`.
-pub fn analyse_all<T: Send>(
+pub fn analyze_all<T: Send>(
     files: &[PathBuf],
     profile: &Profile,
     done: &(dyn Fn() + Sync),
@@ -298,7 +298,7 @@ pub fn analyse_all<T: Send>(
     files
         .par_iter()
         .map(|file| {
-            let outcome = analyse_one(file, profile, f);
+            let outcome = analyze_one(file, profile, f);
             done();
             outcome
         })
@@ -307,7 +307,7 @@ pub fn analyse_all<T: Send>(
 
 /// Analyses the recording at `file` under `profile` and hands the analysis to `f`, on this
 /// thread; a read or analysis that fails, or panics, is a [`Failure`].
-pub fn analyse_one<T>(
+pub fn analyze_one<T>(
     file: &Path,
     profile: &Profile,
     f: &dyn Fn(&Path, RecordingInfo, Analysis) -> T,
@@ -315,7 +315,7 @@ pub fn analyse_one<T>(
     // A panic is a bug, but one recording's bug must not cost the user the rest of the batch:
     // it is reported as that file's failure.
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        analyse_file(file, profile, &mut |_| {})
+        analyze_file(file, profile, &mut |_| {})
             .map(|(info, analysis)| f(file, info, analysis))
             .map_err(|e| e.to_string())
     }));
@@ -350,7 +350,7 @@ pub fn run(
     done: &(dyn Fn() + Sync),
 ) -> BatchResult {
     let depth = options.label_depth;
-    let results = analyse_all(files, profile, done, &|file, _info, analysis| {
+    let results = analyze_all(files, profile, done, &|file, _info, analysis| {
         Row::new(file, label(file, depth), &analysis)
     });
     let mut out = BatchResult::default();

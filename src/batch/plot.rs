@@ -29,6 +29,10 @@ fn register_font() -> Result<(), FontError> {
 
 /// Draws the experiment as a PNG at `path`: average health against T_comp, one colour per
 /// label, and box plots per label of the average health and of T_comp.
+#[allow(
+    clippy::too_many_lines,
+    reason = "one figure drawn panel by panel: the plotting library's builder calls in order, nothing to split"
+)]
 pub fn plot(rows: &[Row], stats: &ExperimentStats, path: &Path) -> Result<(), BatchError> {
     use plotters::prelude::*;
     register_font().map_err(|source| BatchError::Font { path: path.to_owned(), source })?;

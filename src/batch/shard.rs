@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::parquet::{self, PART};
-use super::{BatchError, BatchOptions, Failure, Fingerprint, RecordingRow, Row, analyse_one, label};
+use super::{BatchError, BatchOptions, Failure, Fingerprint, RecordingRow, Row, analyze_one, label};
 use crate::profile::Profile;
 
 /// FNV-1a, 64 bits: a fixed, unseeded hash (see the module's documentation for why).
@@ -398,7 +398,7 @@ pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardRe
                 row.label = rec.label.clone();
                 return Ok((RecordingRow { outcome: Ok(row), ..rec }, false));
             }
-            let outcome = analyse_one(&l.path, job.profile, &|file, _info, analysis| {
+            let outcome = analyze_one(&l.path, job.profile, &|file, _info, analysis| {
                 let rec = row_of(l, fingerprint, Err(String::new()));
                 let row = Row::new(file, rec.label.clone(), &analysis);
                 parquet::write_ticks(&ticks, &analysis, &rec, &row)?;

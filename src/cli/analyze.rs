@@ -15,7 +15,7 @@ pub(super) fn analyze(
     }
     let (profile, source) = load_profile(&profile, topics, std::slice::from_ref(&recording))?;
     let bar = progress_bar("reading");
-    let (info, analysis) = analyse_file(&recording, &profile, &mut fraction_on(&bar))?;
+    let (info, analysis) = analyze_file(&recording, &profile, &mut fraction_on(&bar))?;
     bar.finish_and_clear();
     print!("{}", report::summary_text(&analysis, &info, &source));
     print!("{}", crate::ceiling::text(&crate::ceiling::for_analysis(&analysis)));

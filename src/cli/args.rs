@@ -65,7 +65,7 @@ pub enum BatchCommand {
 
 /// What `batch` and `evaluate` both read: many recordings under one profile.
 #[derive(Debug, clap::Args)]
-pub struct Experiment {
+pub struct ExperimentArgs {
     /// Recordings, or directories searched recursively for rosbag2 directories, .mcap and .bag.
     #[arg(required = true)]
     pub recordings: Vec<PathBuf>,

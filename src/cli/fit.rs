@@ -25,7 +25,7 @@ pub(super) fn fit(
         degraded_files.iter().map(|f| crate::faults::read_fault_windows(f)).collect::<Result<_, _>>()?;
     let bar = count_bar("analysing", nominal_files.len() + degraded_files.len());
     let analyse = |files: &[PathBuf]| {
-        crate::batch::analyse_all(files, &base_profile, &|| bar.inc(1), &|file, _info, analysis| {
+        crate::batch::analyze_all(files, &base_profile, &|| bar.inc(1), &|file, _info, analysis| {
             (file.to_owned(), analysis)
         })
     };

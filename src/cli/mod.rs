@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
-use crate::analysis::analyse_file;
+use crate::analysis::analyze_file;
 use crate::mapping::TopicOverride;
 use crate::profile::Profile;
 use crate::recording;
@@ -142,7 +142,7 @@ pub enum Command {
     Evaluate {
         /// The recordings and the profile.
         #[command(flatten)]
-        experiment: Experiment,
+        experiment: ExperimentArgs,
         /// Write the report as JSON to this file.
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -264,7 +264,7 @@ pub fn main() -> ExitCode {
         }
         Command::Simulate(args) => simulate(args),
         Command::Batch(args) => batch(args, &topics),
-        Command::Evaluate { experiment: Experiment { recordings, profile }, out, grace, compare } => {
+        Command::Evaluate { experiment: ExperimentArgs { recordings, profile }, out, grace, compare } => {
             evaluate(&recordings, (&profile, &compare), out, grace, &topics)
         }
         Command::Fit {

@@ -17,7 +17,7 @@ pub(super) fn replay(
     }
     let (profile, _) = load_profile(&profile, topics, std::slice::from_ref(&path))?;
     let bar = progress_bar("reading");
-    let (info, analysis) = analyse_file(&path, &profile, &mut fraction_on(&bar))?;
+    let (info, analysis) = analyze_file(&path, &profile, &mut fraction_on(&bar))?;
     bar.finish_and_clear();
     let read_s = started.elapsed().as_secs_f64();
     let (rec, _serve) = args.init(crate::viz::blueprint::APP_ID)?;

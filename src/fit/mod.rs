@@ -120,6 +120,9 @@
 //! fits of one vital), `rho` (the ρ search and its cross-validation), `report` (the header and
 //! `--report`), `faults` (the fault-window file), `alarm` (the alarm's rule and constants,
 //! `fit --alarm`, cross-validated on runs with fault windows).
+//!
+//! Over 600 lines, a third of them the doc above: the steps are the submodules, and this file
+//! holds what passes between them (the options, the result types) and the driver.
 
 mod alarm;
 mod curve;
@@ -488,6 +491,10 @@ fn all_under<'a>(runs: &[&'a Analysis], profile: &Profile) -> Vec<Cow<'a, Analys
 /// separate degraded from nominal ticks best, then, with [`FitOptions::maximise_rho`], the
 /// cross-validated ρ search over every run (see the module doc). Everything the result says
 /// (separations, adverse events, changes) is of the profile it returns.
+#[allow(
+    clippy::too_many_lines,
+    reason = "the fit's steps in their order (each a function of its own) and what passes between them"
+)]
 pub fn fit(
     nominal: &[&Analysis],
     degraded: &[Degraded<'_>],

@@ -31,6 +31,9 @@
 //! A GUI polls a session through [`LiveSession::analysis`] (a borrow, between two messages) or
 //! [`LiveSession::snapshot`] (a copy that shares nothing with the session once the session goes
 //! on: the ticks are copied on the session's next step, once per snapshot).
+//!
+//! Over 600 lines: one session's state (the ticks, the analysis, the history it keeps and lets
+//! go) and the single path each message takes through it.
 
 use std::collections::HashMap;
 use std::ops::Range;

@@ -6,6 +6,8 @@
 //! parameter outside its range). Parameters a profile leaves out take their defaults (each with its source: the paper, the authors' code or this tool).
 //! Two profiles are built in: `husky` (the paper's Clearpath Husky) and `turtlebot` (a
 //! TurtleBot3 Burger on nav2).
+//!
+//! Over 600 lines with its unit tests, which check the loader's errors on the private parse.
 
 mod table;
 

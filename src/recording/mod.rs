@@ -261,9 +261,14 @@ pub trait Recording: Send {
 pub fn open(path: &Path) -> Result<Box<dyn Recording>, RecordingError> {
     let meta = std::fs::metadata(path).map_err(|e| RecordingError::io(path, e))?;
     if meta.is_dir() {
+        // The metadata is read, and the storage told, once: each reader takes what was parsed.
         return Ok(match rosbag2::storage(path)? {
-            rosbag2::Storage::Sqlite3 => Box::new(db3::Db3Recording::open_rosbag2(path)?),
-            rosbag2::Storage::Mcap => Box::new(mcap::McapRecording::open_rosbag2(path)?),
+            (rosbag2::Storage::Sqlite3, metadata) => {
+                Box::new(db3::Db3Recording::open_rosbag2(path, metadata)?)
+            }
+            (rosbag2::Storage::Mcap, metadata) => {
+                Box::new(mcap::McapRecording::open_rosbag2(path, metadata)?)
+            }
         });
     }
     let mut magic = [0u8; 16];

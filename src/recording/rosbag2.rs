@@ -115,10 +115,17 @@ pub(crate) fn is_db3_name(path: &Path) -> bool {
 /// The storage of the rosbag2 directory `dir`: its `metadata.yaml`'s `storage_identifier`, or,
 /// where it names none, what its files are (MCAP first, as rosbag2 has written since Iron).
 /// The readers are dispatched in [`super::open`], so that this module, which both readers use
-/// for the metadata, imports neither.
-pub(crate) fn storage(dir: &Path) -> Result<Storage, RecordingError> {
+/// for the metadata, imports neither. With it the metadata as parsed (empty where the directory
+/// has no `metadata.yaml`), for the reader to take rather than read and check it again.
+pub(crate) fn storage(dir: &Path) -> Result<(Storage, Metadata), RecordingError> {
     let metadata = read_metadata(dir)?;
-    match metadata.as_ref().and_then(|m| m.storage.as_deref()) {
+    let storage = storage_of(dir, metadata.as_ref())?;
+    Ok((storage, metadata.unwrap_or_default()))
+}
+
+/// [`storage`] from what was read.
+fn storage_of(dir: &Path, metadata: Option<&Metadata>) -> Result<Storage, RecordingError> {
+    match metadata.and_then(|m| m.storage.as_deref()) {
         Some("sqlite3") => Ok(Storage::Sqlite3),
         Some("mcap") => Ok(Storage::Mcap),
         Some(other) => Err(RecordingError::NotARecording {
@@ -126,7 +133,7 @@ pub(crate) fn storage(dir: &Path) -> Result<Storage, RecordingError> {
             reason: format!("rosbag2 storage `{other}` is not read (mcap and sqlite3 are)"),
         }),
         None => {
-            let listed = metadata.as_ref().map(|m| m.listed.as_slice()).unwrap_or_default();
+            let listed = metadata.map(|m| m.listed.as_slice()).unwrap_or_default();
             let is_db3 = if listed.is_empty() {
                 files_with_extension(dir, "mcap")?.is_empty() && !files_with_extension(dir, "db3")?.is_empty()
             } else {

@@ -21,6 +21,10 @@
 //!   hall, ray casting and the rough floor; [`robot`]: kinematics, controller, wheel odometry;
 //!   [`sensors`]: the messages; [`writer`]: the MCAP file; [`experiment`]: levels × trials and
 //!   the sample data; [`args`]: the `simulate` command's flags.
+//!
+//! Over 600 lines: `simulate` is one pass over the clock that each part (robot, sensors, world,
+//! scenario, writer: the submodules) is stepped by, and its constants are documented here,
+//! where the loop reads them.
 
 pub mod args;
 pub mod experiment;
@@ -46,7 +50,7 @@ pub use scenario::{Condition, Scenario, Window};
 use robot::{Controller, Effects, Robot};
 use sensors::ImuReading;
 use world::Terrain;
-use writer::{Recorder, Topic};
+use writer::{SimWriter, Topic};
 
 /// Log time of the first message, seconds since the epoch (June 2025).
 pub const START_TIME_S: u64 = 1_750_000_000;
@@ -246,23 +250,17 @@ pub enum SimError {
         /// The cause.
         source: std::io::Error,
     },
-    /// The MCAP writer failed.
-    #[error("{}: writing MCAP: {source}", path.display())]
-    Mcap {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: mcap::McapError,
-    },
+    /// The MCAP writer refused the recording.
+    #[error(transparent)]
+    Write(crate::export::writer::WriteError),
 }
 
 impl From<crate::export::writer::WriteError> for SimError {
+    /// A file that cannot be written is the simulation's own I/O error, whichever part wrote it.
     fn from(e: crate::export::writer::WriteError) -> Self {
-        use crate::export::writer::WriteError;
         match e {
-            WriteError::Io { path, source } => Self::Io { path, source },
-            WriteError::Mcap { path, source } => Self::Mcap { path, source },
-            WriteError::NoSchema(ty) => Self::Config(format!("no schema for {ty}")),
+            crate::export::writer::WriteError::Io { path, source } => Self::Io { path, source },
+            other => Self::Write(other),
         }
     }
 }
@@ -457,6 +455,10 @@ fn window_episodes(config: &SimConfig, duration_s: f64) -> Vec<Episode> {
 }
 
 /// Simulates `config` and writes the recording to `path` (an `.mcap` file).
+#[allow(
+    clippy::too_many_lines,
+    reason = "the simulation's one loop over the clock, which steps each part (the submodules) in turn"
+)]
 pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> {
     config.validate()?;
     let scenario = &config.scenario;
@@ -469,7 +471,7 @@ pub fn simulate(config: &SimConfig, path: &Path) -> Result<SimReport, SimError> 
     let share = if scenario.has(Condition::UnevenTerrain) { config.terrain_share } else { 0.0 };
     let terrain = Terrain::new(&arena, share, &mut rng.terrain);
 
-    let mut recorder = Recorder::create(path, &platform.topics)?;
+    let mut recorder = SimWriter::create(path, &platform.topics)?;
     let heading = (arena.goal_m[1] - arena.start_m[1]).atan2(arena.goal_m[0] - arena.start_m[0]);
     // This trial's own driver: a cruising speed and a starting heading a little off the
     // nominal ones, so that clean runs of different seeds differ by more than the planner's

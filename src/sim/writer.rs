@@ -63,12 +63,12 @@ impl Topic {
 }
 
 /// An MCAP file being written, its five channels declared up front as `ros2 bag record` does.
-pub struct Recorder {
+pub struct SimWriter {
     writer: McapWriter,
     channels: [u16; 5],
 }
 
-impl Recorder {
+impl SimWriter {
     /// Creates `path` and writes the header, schemas and channels, the topics named as in
     /// `topics`.
     pub fn create(path: &Path, topics: &Topics) -> Result<Self, SimError> {

@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use crate::analysis::analyse_file;
+use crate::analysis::analyze_file;
 use crate::profile::Profile;
 use crate::recording::{self, Decoded, Encoding, RosType, messages};
 
@@ -76,7 +76,7 @@ fn read_and_analyse(path: &Path, sorted: bool) -> Option<recording::RecordingInf
             assert_eq!(outcome.messages, delivered);
         }
     }
-    if let Ok((_, analysis)) = analyse_file(path, &husky, &mut |_| {}) {
+    if let Ok((_, analysis)) = analyze_file(path, &husky, &mut |_| {}) {
         assert!(analysis.len() <= crate::sampling::MAX_TICKS);
     }
     info

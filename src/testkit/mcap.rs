@@ -2,32 +2,17 @@
 //! topic's first message, every message's sequence its index in the list. The layout (chunk
 //! size and compression, profile, summary) is the caller's `mcap::WriteOptions`.
 //!
-//! The simulator has its own writer (`sim::writer::Recorder`): it streams a long run with its
+//! The simulator has its own writer (`sim::writer::SimWriter`): it streams a long run with its
 //! five channels declared up front and a sequence per channel, as `ros2 bag record` does,
 //! where this one takes a test's whole list of messages on whatever topics it names.
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::{Message, Schema};
+use crate::export::writer::WriteError;
 use crate::recording::Encoding;
-
-/// Why a recording could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum WriteError {
-    /// The file could not be created or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The MCAP writer refused a record.
-    #[error("writing MCAP: {0}")]
-    Mcap(#[from] mcap::McapError),
-}
 
 /// The MCAP message encoding and schema encoding of `encoding`'s payloads.
 fn encodings(encoding: Encoding) -> (&'static str, &'static str) {
@@ -45,7 +30,7 @@ pub fn write<W: Write + Seek>(
     encoding: Encoding,
     schema: Schema,
     messages: &[Message],
-) -> Result<W, WriteError> {
+) -> Result<W, mcap::McapError> {
     let (message_encoding, schema_encoding) = encodings(encoding);
     let mut writer = options.create(out)?;
     let mut channels: BTreeMap<&str, u16> = BTreeMap::new();
@@ -82,7 +67,8 @@ pub fn write_file(
 ) -> Result<(), WriteError> {
     let io = |source| WriteError::Io { path: path.to_owned(), source };
     let file = std::fs::File::create(path).map_err(io)?;
-    let mut out = write(BufWriter::new(file), options, encoding, schema, messages)?;
+    let mut out = write(BufWriter::new(file), options, encoding, schema, messages)
+        .map_err(|source| WriteError::Mcap { path: path.to_owned(), source })?;
     out.flush().map_err(io)
 }
 
@@ -92,6 +78,6 @@ pub fn to_bytes(
     encoding: Encoding,
     schema: Schema,
     messages: &[Message],
-) -> Result<Vec<u8>, WriteError> {
+) -> Result<Vec<u8>, mcap::McapError> {
     Ok(write(std::io::Cursor::new(Vec::new()), options, encoding, schema, messages)?.into_inner())
 }

@@ -91,3 +91,23 @@ pub fn missing_tool(what: &str) {
     assert!(!ci, "{what}, and CI is set: .ci/run should have installed it");
     eprintln!("skipping: {what}");
 }
+
+/// The one-hour simulated patrol (the simulator's patrol scenario) as an MCAP: simulated on first
+/// use into the temporary directory, and kept there for the next run. What the read and live
+/// benchmarks read.
+pub fn cached_patrol_hour() -> std::path::PathBuf {
+    use crate::sim::{self, Condition, Scenario, SimConfig};
+    let dir = std::env::temp_dir().join("robot-vitals-bench");
+    let path = dir.join("patrol_1h.mcap");
+    if !path.is_file() {
+        std::fs::create_dir_all(&dir).expect("bench cache directory");
+        let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
+        config.duration_s = Some(3600.0);
+        // Written beside the cache file and renamed, so that an interrupted run leaves no half file.
+        let partial = dir.join("patrol_1h.mcap.partial");
+        eprintln!("simulating the one-hour patrol into {} (once)", path.display());
+        sim::simulate(&config, &partial).expect("simulate the one-hour patrol");
+        std::fs::rename(&partial, &path).expect("move the recording into the cache");
+    }
+    path
+}

@@ -10,6 +10,9 @@
 //!   that image ([`range_image_variance`]).
 //!
 //! docs/vitals.md §5 gives both formulas and the comparison that chose the default.
+//!
+//! Over 600 lines with its tests: the dense references and the proptests that hold the sparse
+//! estimator to them use its private image, so they stay in this file.
 
 use rayon::prelude::*;
 

@@ -18,10 +18,15 @@ use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
     Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
+use rerun::external::re_log_types::StoreId;
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
-use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
+use rerun::external::re_sdk_types::blueprint::archetypes::{
+    PlotLegend, ScalarAxis, TimeAxis, VisualBounds2D,
+};
+use rerun::external::re_sdk_types::blueprint::components::{Corner2D, LinkAxis};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
+use super::frames::{Frames, PlotFrame};
 use super::{VizError, previous_path, vital_path};
 use crate::analysis::{Analysis, Observability};
 use crate::vitals::{Stage, registry};
@@ -88,6 +93,38 @@ pub struct Layout {
     pub world: Option<Bounds>,
     /// Whether to put the experiment tab in front of the run's view.
     pub experiment: bool,
+    /// What the framed plots open on (the run's health, the experiment's two); each `None`
+    /// leaves that plot to the viewer.
+    pub frames: Frames,
+}
+
+/// The names of the experiment tab's plots: how [`Layout::send`] finds them in the blueprint.
+pub const EXPERIMENT_HEALTH_VIEW: &str = "every run's health (task time)";
+/// The scatter of average health against T_comp.
+pub const EXPERIMENT_SCATTER_VIEW: &str = "average health at T_comp";
+/// The run's health plot.
+pub const RUN_HEALTH_VIEW: &str = "health";
+
+/// The run view's top row, left to right: the health, the world, the adverse events (with the
+/// profile in a tab behind them). The world takes the widest share: with the tuning panel's
+/// default 380 px beside it, in a 1600 px window it is more than a third of the window's width.
+pub const TOP_ROW_SHARES: [f32; 3] = [0.9, 1.25, 0.45];
+
+/// The top row's share of the run view's height, against 1 for each vital's row.
+pub const TOP_ROW_HEIGHT: f32 = 2.4;
+
+/// Where a layout went: the blueprint store and the blueprint paths of the views a later
+/// [`reframe_messages`] frames again.
+#[derive(Debug, Clone)]
+pub struct Sent {
+    /// The blueprint store the layout was logged to.
+    pub blueprint: StoreId,
+    /// The run's health plot (`view/<uuid>`).
+    pub run_health_view: Option<String>,
+    /// The experiment's health plot (`view/<uuid>`), with an experiment tab.
+    pub health_view: Option<String>,
+    /// The experiment's scatter plot.
+    pub scatter_view: Option<String>,
 }
 
 /// The entity of the line that says why vital `id` is unobserved.
@@ -127,17 +164,21 @@ impl Layout {
                 Some((v.id().to_owned(), why?))
             })
             .collect();
-        let world = runs.into_iter().filter_map(world_bounds).reduce(Bounds::union);
-        Layout { unobserved, world, experiment }
+        let all: Vec<&Analysis> = runs.clone().into_iter().collect();
+        let world = all.iter().copied().filter_map(world_bounds).reduce(Bounds::union);
+        let frames = Frames { run_health: super::frames::run_health(&all), experiment: None };
+        Layout { unobserved, world, experiment, frames }
     }
 
     fn is_unobserved(&self, id: &str) -> bool {
         self.unobserved.iter().any(|(v, _)| v == id)
     }
 
-    /// The run's view: health, the vitals' rows, and the world with the event log and profile.
+    /// The run's view: on top the health, the world and the adverse events side by side (the
+    /// world the widest, [`TOP_ROW_SHARES`]), so that the path is seen at a useful size beside
+    /// the numbers it explains; below, one row per vital.
     fn run_view(&self) -> ContainerLike {
-        let health = TimeSeriesView::new("health").with_origin("/").with_contents([
+        let health = TimeSeriesView::new(RUN_HEALTH_VIEW).with_origin("/").with_contents([
             "+ health/health",
             "+ health/health_previous",
             "+ health/alarm",
@@ -145,10 +186,16 @@ impl Layout {
             "+ health/adverse_markers",
             "+ health/p_suffering",
         ]);
-        let mut rows: Vec<ContainerLike> = vec![health.into()];
-        // The health gets a little more height than each vital's row, an unobserved vital's
-        // one line a third of one.
-        let mut shares = vec![1.6f32];
+        let world = Spatial2DView::new("world").with_origin("/world");
+        let side = Tabs::new([
+            ContainerLike::from(TextLogView::new("adverse events").with_origin("/health/adverse_events")),
+            TextDocumentView::new("profile").with_origin("/profile").into(),
+        ]);
+        let top = Horizontal::new([ContainerLike::from(health), world.into(), side.into()])
+            .with_column_shares(TOP_ROW_SHARES);
+        let mut rows: Vec<ContainerLike> = vec![top.into()];
+        // An unobserved vital's one line gets a third of a vital's row.
+        let mut shares = vec![TOP_ROW_HEIGHT];
         for vital in registry() {
             if self.is_unobserved(vital.id()) {
                 let path = unobserved_path(vital.id());
@@ -173,25 +220,15 @@ impl Layout {
             rows.push(Horizontal::new(views).with_name(vital.name()).into());
             shares.push(1.0);
         }
-        let plots = Vertical::new(rows).with_row_shares(shares);
-        let world = Spatial2DView::new("world").with_origin("/world");
-        let side = Tabs::new([
-            ContainerLike::from(world),
-            TextLogView::new("adverse events").with_origin("/health/adverse_events").into(),
-            TextDocumentView::new("profile").with_origin("/profile").into(),
-        ]);
-        let run = Horizontal::new([ContainerLike::from(plots), side.into()])
-            .with_column_shares([2.2, 1.0])
-            .with_name("run");
-        run.into()
+        Vertical::new(rows).with_row_shares(shares).with_name("run").into()
     }
 
     /// The experiment's view: every run's health above, the average health against T_comp below.
     fn experiment_view() -> ContainerLike {
-        let health = TimeSeriesView::new("every run's health (task time)")
+        let health = TimeSeriesView::new(EXPERIMENT_HEALTH_VIEW)
             .with_origin("/")
             .with_contents([format!("+ {EXPERIMENT_HEALTH}/**"), format!("+ {EXPERIMENT_FAULTS}/**")]);
-        let scatter = TimeSeriesView::new("average health at T_comp")
+        let scatter = TimeSeriesView::new(EXPERIMENT_SCATTER_VIEW)
             .with_origin("/")
             .with_contents([format!("+ {EXPERIMENT_SCATTER}/**")]);
         Vertical::new([ContainerLike::from(health), scatter.into()])
@@ -256,16 +293,121 @@ impl Layout {
             extra.flush_blocking().map_err(|e| stream(&e))?;
             messages.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
         }
+        let sent = self.sent(&messages, &command);
+        messages.extend(reframe_messages(&sent, &self.frames)?);
+        messages.extend(hidden_legends(&sent, &messages)?);
         Ok((messages, command))
     }
 
-    /// Sends the layout to `rec`, active and as the default.
-    pub fn send(&self, rec: &RecordingStream) -> Result<(), VizError> {
+    /// Where `messages` (this layout's blueprint) put the views [`reframe_messages`] frames.
+    fn sent(&self, messages: &[LogMsg], command: &BlueprintActivationCommand) -> Sent {
+        Sent {
+            blueprint: command.blueprint_id.clone(),
+            run_health_view: view_path(messages, "TimeSeries", RUN_HEALTH_VIEW),
+            health_view: self
+                .experiment
+                .then(|| view_path(messages, "TimeSeries", EXPERIMENT_HEALTH_VIEW))
+                .flatten(),
+            scatter_view: self
+                .experiment
+                .then(|| view_path(messages, "TimeSeries", EXPERIMENT_SCATTER_VIEW))
+                .flatten(),
+        }
+    }
+
+    /// Sends the layout to `rec`, active and as the default; where it went, for
+    /// [`reframe_messages`].
+    pub fn send(&self, rec: &RecordingStream) -> Result<Sent, VizError> {
         let (messages, command) =
             self.blueprint_messages(BlueprintActivation { make_active: true, make_default: true })?;
+        let sent = self.sent(&messages, &command);
         rec.send_blueprint(messages, command);
-        Ok(())
+        Ok(sent)
     }
+}
+
+/// Properties logged by `log` into the blueprint store of `sent`, as messages for it.
+fn blueprint_properties(
+    sent: &Sent,
+    log: impl FnOnce(&RecordingStream) -> Result<(), rerun::RecordingStreamError>,
+) -> Result<Vec<LogMsg>, VizError> {
+    let stream = |e: &dyn std::fmt::Display| VizError::Stream(e.to_string());
+    let (extra, storage) = RecordingStreamBuilder::new(APP_ID)
+        .recording_id(sent.blueprint.recording_id().clone())
+        .blueprint()
+        .memory()
+        .map_err(|e| stream(&e))?;
+    extra.set_time_sequence("blueprint", 0);
+    log(&extra).map_err(|e| stream(&e))?;
+    extra.flush_blocking().map_err(|e| stream(&e))?;
+    Ok(storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))).collect())
+}
+
+/// The blueprint messages that frame the plots of `sent` on `frames`: the experiment's plots get
+/// their time axis (their own, not linked to the time panel's) and their value axis, the run's
+/// health its value axis (its time axis stays the time panel's); each its legend in the top right
+/// corner, over the room [`super::frames`] leaves above the data. Logged again when an edit moves
+/// the data, so the plots keep holding all of it.
+pub fn reframe_messages(sent: &Sent, frames: &Frames) -> Result<Vec<LogMsg>, VizError> {
+    blueprint_properties(sent, |rec| {
+        if let (Some(view), Some(value)) = (&sent.run_health_view, frames.run_health) {
+            rec.log(
+                format!("{view}/ScalarAxis"),
+                &ScalarAxis::new().with_range(rerun::datatypes::Range1D(value)),
+            )?;
+            rec.log(format!("{view}/PlotLegend"), &PlotLegend::new().with_corner(Corner2D::RightTop))?;
+        }
+        let Some(experiment) = frames.experiment else { return Ok(()) };
+        for (view, frame) in
+            [(&sent.health_view, experiment.health), (&sent.scatter_view, experiment.scatter)]
+        {
+            if let Some(view) = view {
+                log_frame(rec, view, &frame)?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The vitals' plots without their legends: each plot's title names its one series (the faint
+/// previous run beside it is named on hover), and a legend would cover a third of a small plot.
+fn hidden_legends(sent: &Sent, messages: &[LogMsg]) -> Result<Vec<LogMsg>, VizError> {
+    let views: Vec<String> = registry()
+        .iter()
+        .flat_map(|v| Stage::ALL.iter().map(move |s| format!("{} {}", v.id(), s.name())))
+        .filter_map(|name| view_path(messages, "TimeSeries", &name))
+        .collect();
+    blueprint_properties(sent, |rec| {
+        for view in &views {
+            rec.log(format!("{view}/PlotLegend"), &PlotLegend::new().with_visible(false))?;
+        }
+        Ok(())
+    })
+}
+
+/// One experiment plot's frame as its view properties.
+fn log_frame(
+    rec: &RecordingStream,
+    view: &str,
+    frame: &PlotFrame,
+) -> Result<(), rerun::RecordingStreamError> {
+    let ns = |s: f64| rerun::datatypes::TimeInt((s * 1e9).round() as i64);
+    let range = rerun::datatypes::TimeRange {
+        start: rerun::datatypes::TimeRangeBoundary::Absolute(ns(frame.time_s[0])),
+        end: rerun::datatypes::TimeRangeBoundary::Absolute(ns(frame.time_s[1])),
+    };
+    rec.log(
+        format!("{view}/TimeAxis"),
+        &TimeAxis::new().with_link(LinkAxis::Independent).with_view_range(range),
+    )?;
+    rec.log(
+        format!("{view}/ScalarAxis"),
+        &ScalarAxis::new().with_range(rerun::datatypes::Range1D(frame.value)),
+    )?;
+    rec.log(
+        format!("{view}/PlotLegend"),
+        &PlotLegend::new().with_corner(Corner2D::RightTop).with_visible(true),
+    )
 }
 
 /// The application id every stream of this tool uses.
@@ -273,14 +415,29 @@ pub const APP_ID: &str = "robot_vitals";
 
 /// The blueprint path (`view/<uuid>`) of the one view of class `2D` in `messages`.
 fn world_view_path(messages: &[LogMsg]) -> Option<String> {
+    view_path_where(messages, |class, _| class == "2D")
+}
+
+/// The blueprint path of the view of class `class` named `name` in `messages`.
+fn view_path(messages: &[LogMsg], class: &str, name: &str) -> Option<String> {
+    view_path_where(messages, |c, n| c == class && n == Some(name))
+}
+
+/// The blueprint path of the first view whose class and display name `pick` takes. A view's
+/// class and name are logged in one chunk at its path.
+fn view_path_where(messages: &[LogMsg], pick: impl Fn(&str, Option<&str>) -> bool) -> Option<String> {
     let class = rerun::ComponentIdentifier::from("ViewBlueprint:class_identifier");
+    let name = rerun::ComponentIdentifier::from("ViewBlueprint:display_name");
     messages.iter().find_map(|m| {
         let LogMsg::ArrowMsg(_, arrow) = m else { return None };
         let chunk = rerun::log::Chunk::from_arrow_msg(arrow).ok()?;
         let path = chunk.entity_path();
         let is_view = path.len() == 2 && path.iter().next().is_some_and(|p| p.unescaped_str() == "view");
-        let is_2d = chunk.iter_slices::<String>(class).any(|v| v.iter().any(|s| s.as_str() == "2D"));
-        (is_view && is_2d).then(|| path.to_string().trim_start_matches('/').to_owned())
+        let classes: Vec<String> =
+            chunk.iter_slices::<String>(class).flatten().map(|s| s.to_string()).collect();
+        let names: Vec<String> = chunk.iter_slices::<String>(name).flatten().map(|s| s.to_string()).collect();
+        let picked = classes.iter().any(|c| pick(c, names.first().map(String::as_str)));
+        (is_view && picked).then(|| path.to_string().trim_start_matches('/').to_owned())
     })
 }
 
@@ -309,6 +466,7 @@ mod tests {
             unobserved: vec![("laser_noise".into(), "scan: no topic mapped".into())],
             world: Some(Bounds { x_m: [-1.5, 21.5], y_m: [-3.0, 4.0] }),
             experiment: false,
+            frames: Frames::default(),
         };
         let (messages, command) =
             layout.blueprint_messages(BlueprintActivation { make_active: true, make_default: true }).unwrap();
@@ -342,6 +500,89 @@ mod tests {
         let names = texts(&chunks(&messages), "ViewBlueprint:display_name");
         assert!(names.iter().any(|n| n.starts_with("every run's health")), "{names:?}");
         assert!(names.iter().any(|n| n.starts_with("average health at T_comp")), "{names:?}");
+    }
+
+    #[test]
+    fn the_experiment_plots_get_their_frames_their_own_time_axis_and_the_legend_top_right() {
+        let frames = crate::viz::frames::ExperimentFrames {
+            health: PlotFrame { time_s: [-3.0, 250.0], value: [-1.7, 0.4] },
+            scatter: PlotFrame { time_s: [40.0, 260.0], value: [-1.6, -0.5] },
+        };
+        let layout = Layout {
+            experiment: true,
+            frames: Frames { run_health: None, experiment: Some(frames) },
+            ..Layout::default()
+        };
+        let (messages, _) = layout.blueprint_messages(BlueprintActivation::default()).unwrap();
+        let all = chunks(&messages);
+        for (name, frame) in
+            [(EXPERIMENT_HEALTH_VIEW, frames.health), (EXPERIMENT_SCATTER_VIEW, frames.scatter)]
+        {
+            let view = view_path(&messages, "TimeSeries", name).expect(name);
+            let at = |property: &str| {
+                all.iter()
+                    .find(|c| {
+                        c.entity_path().to_string().trim_start_matches('/') == format!("{view}/{property}")
+                    })
+                    .unwrap_or_else(|| panic!("{name}: no {property}"))
+            };
+            type Range = rerun::external::re_sdk_types::components::Range1D;
+            let range = at("ScalarAxis")
+                .component_batch::<Range>(ScalarAxis::descriptor_range().component, 0)
+                .expect("range column")
+                .expect("decode")[0];
+            assert_eq!(range.0.0, frame.value, "{name}");
+            type Time = rerun::external::re_sdk_types::blueprint::components::TimeRange;
+            let time = at("TimeAxis")
+                .component_batch::<Time>(TimeAxis::descriptor_view_range().component, 0)
+                .expect("view range column")
+                .expect("decode")[0];
+            let ns = |s: f64| {
+                rerun::datatypes::TimeRangeBoundary::Absolute(rerun::datatypes::TimeInt((s * 1e9) as i64))
+            };
+            assert_eq!((time.0.start, time.0.end), (ns(frame.time_s[0]), ns(frame.time_s[1])), "{name}");
+            type Link = rerun::external::re_sdk_types::blueprint::components::LinkAxis;
+            let link = at("TimeAxis")
+                .component_batch::<Link>(TimeAxis::descriptor_link().component, 0)
+                .expect("link column")
+                .expect("decode")[0];
+            assert_eq!(link, LinkAxis::Independent, "{name}: a linked axis would ignore the range");
+            type Corner = rerun::external::re_sdk_types::blueprint::components::Corner2D;
+            let corner = at("PlotLegend")
+                .component_batch::<Corner>(PlotLegend::descriptor_corner().component, 0)
+                .expect("corner column")
+                .expect("decode")[0];
+            assert_eq!(corner, Corner2D::RightTop, "{name}");
+        }
+    }
+
+    #[test]
+    fn the_world_is_beside_the_health_on_top_and_wider_than_a_third_of_a_1600_px_window() {
+        let layout =
+            Layout { world: Some(Bounds { x_m: [0.0, 30.0], y_m: [-2.0, 2.0] }), ..Layout::default() };
+        let (messages, _) = layout.blueprint_messages(BlueprintActivation::default()).unwrap();
+        let all = chunks(&messages);
+        // The container that holds the world view lists it with the health and the events, in
+        // that order, with the top row's shares.
+        let world = world_view_path(&messages).expect("a 2-D view");
+        let contents = rerun::ComponentIdentifier::from("ContainerBlueprint:contents");
+        let shares = rerun::ComponentIdentifier::from("ContainerBlueprint:col_shares");
+        let top = all
+            .iter()
+            .find(|c| c.iter_slices::<String>(contents).flatten().any(|s| s.trim_start_matches('/') == world))
+            .expect("the world's container");
+        let children: Vec<String> = top
+            .iter_slices::<String>(contents)
+            .flatten()
+            .map(|s| s.trim_start_matches('/').to_owned())
+            .collect();
+        assert_eq!(children.len(), 3, "{children:?}");
+        assert_eq!(children[1], world, "the world between the health and the events: {children:?}");
+        let got: Vec<f32> = top.iter_slices::<f32>(shares).flatten().copied().collect();
+        assert_eq!(got, TOP_ROW_SHARES.to_vec());
+        // The viewer's width beside the panel's default 380 px, in a 1600 px window.
+        let fraction = TOP_ROW_SHARES[1] / TOP_ROW_SHARES.iter().sum::<f32>();
+        assert!(fraction * (1600.0 - 380.0) >= 1600.0 / 3.0, "the world is {fraction} of the viewer");
     }
 
     #[test]

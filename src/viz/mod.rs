@@ -19,6 +19,7 @@
 
 pub mod blueprint;
 pub mod experiment;
+pub mod frames;
 
 use rerun::external::nohash_hasher::IntMap;
 use rerun::log::{Chunk, ChunkId, TimeColumn};

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::settings::{AlarmKind, AlarmSettings};
 use robot_vitals::sim::{self, Condition, Scenario, SimConfig};
@@ -73,7 +73,7 @@ fn a_stuck_robot_raises_the_latched_alarm_and_each_transition_follows_the_rule()
     let path = dir.path().join("stuck.mcap");
     sim::simulate(&SimConfig::for_scenario(Scenario::of(&[Condition::Stuck])), &path).unwrap();
     let profile = persistence_profile();
-    let (_, a) = analyse_file(&path, &profile, &mut |_| {}).unwrap();
+    let (_, a) = analyze_file(&path, &profile, &mut |_| {}).unwrap();
     let (header, rows) = csv(&a);
     let alarm_col = header.iter().position(|h| h == "alarm").unwrap();
     let got: Vec<bool> = rows.iter().map(|r| r[alarm_col] == "persistence").collect();
@@ -119,7 +119,7 @@ fn evaluate_s_persistence_row_is_what_the_csvs_say() {
     // span is a false alarm; windows after the analysed span do not count.
     let (mut windows_n, mut caught, mut false_alarms, mut delays) = (0, 0, 0, Vec::new());
     for file in &files {
-        let (_, a) = analyse_file(file, &profile, &mut |_| {}).unwrap();
+        let (_, a) = analyze_file(file, &profile, &mut |_| {}).unwrap();
         let (header, rows) = csv(&a);
         let col = header.iter().position(|h| h == "alarm").unwrap();
         let t: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();

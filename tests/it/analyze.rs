@@ -8,12 +8,12 @@ use std::path::Path;
 use std::process::Command;
 
 use common::Drive;
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::vitals::{REGISTRY, logistic};
 
 fn analyse(path: &Path, profile: &Profile) -> Analysis {
-    analyse_file(path, profile, &mut |_| {}).expect("analyse").1
+    analyze_file(path, profile, &mut |_| {}).expect("analyse").1
 }
 
 fn index(id: &str) -> usize {

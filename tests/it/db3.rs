@@ -14,14 +14,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{assert_same_series, run};
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::recording::{self, Format};
 use robot_vitals::sim::{self, Scenario, SimConfig};
 use robot_vitals::testkit::Message;
 use robot_vitals::testkit::db3::{self as kit, Compression, Layout, Options};
 
 fn analyse(path: &Path) -> Analysis {
-    analyse_file(path, &husky(), &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", path.display())).1
+    analyze_file(path, &husky(), &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", path.display())).1
 }
 
 /// A simulated Husky held still from 10 s to 25 s (every vital has something to say), as MCAP.
@@ -82,7 +82,7 @@ fn a_simulated_run_written_as_db3_by_the_test_kit_analyses_as_its_mcap() {
     }
     for (name, path) in &variants {
         let (info, analysis) =
-            analyse_file(path, &husky(), &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            analyze_file(path, &husky(), &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
         let expected = if name == "bare .db3" { Format::Db3 } else { Format::Rosbag2Sqlite };
         assert_eq!(info.format, expected, "{name}");
         assert_identical(&reference, &analysis, name);
@@ -226,7 +226,7 @@ fn hostile_db3_files_are_errors_naming_the_file_and_what_is_wrong() {
 
     for (path, expect) in &cases {
         let name = path.file_name().expect("name").to_string_lossy().into_owned();
-        let err = match analyse_file(path, &husky(), &mut |_| {}) {
+        let err = match analyze_file(path, &husky(), &mut |_| {}) {
             Ok(_) => panic!("{name}: analysed"),
             Err(e) => format!("{:#}", anyhow::Error::from(e)),
         };

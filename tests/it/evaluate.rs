@@ -168,7 +168,7 @@ fn evaluate_on_a_simulated_stuck_experiment_prints_the_table_and_writes_the_json
         for f in std::fs::read_dir(&level).into_iter().flatten().flatten() {
             if f.path().extension().is_some_and(|e| e == "mcap") {
                 let (_, a) =
-                    robot_vitals::analysis::analyse_file(&f.path(), &husky, &mut |_| {}).expect("analyse");
+                    robot_vitals::analysis::analyze_file(&f.path(), &husky, &mut |_| {}).expect("analyse");
                 let s = a.summary();
                 if let (Some(t), Some(h)) = (s.t_comp_s, s.average_health) {
                     points.push((h, t));

@@ -11,37 +11,14 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use common::viewer::Recorder;
+use common::viewer::{SinkLog, State, run_panel, set_drag_value};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use rerun::external::egui;
-use rerun::external::egui::accesskit::Role;
-use robot_vitals::app::panel::{self, Action, PanelState};
+use robot_vitals::app::panel::PanelState;
 use robot_vitals::app::tuner::Tuner;
 use robot_vitals::batch::{self, BatchOptions};
 use robot_vitals::sim::{self, SimConfig};
-
-struct State {
-    tuner: Tuner,
-    panel: PanelState,
-    viewer: Recorder,
-}
-
-fn run_panel(ui: &mut egui::Ui, s: &mut State) {
-    for action in panel::show(ui, &mut s.tuner, &mut s.panel) {
-        match action {
-            Action::Changed => {
-                s.tuner.apply(&mut s.viewer).expect("apply");
-            }
-            Action::FitNominal => {
-                s.tuner.fit_as_nominal(&mut s.viewer).expect("fit");
-            }
-            Action::Select(i) => s.tuner.select(i, &mut s.viewer).expect("select"),
-            Action::Seek(t) => s.tuner.seek_task(&mut s.viewer, t),
-            other => panic!("not expected here: {other:?}"),
-        }
-    }
-}
 
 /// The two labels' folders of a simulated stuck experiment (three trials each).
 fn experiment(dir: &Path) -> Vec<PathBuf> {
@@ -53,18 +30,6 @@ fn experiment(dir: &Path) -> Vec<PathBuf> {
     };
     sim::experiment(&base, dir, 3).expect("experiment");
     vec![dir.join("stuck_0s"), dir.join("stuck_15s")]
-}
-
-/// Types `text` into the DragValue labelled `label`, one character a frame, then Enter.
-fn set_drag_value(harness: &mut Harness<'_, State>, label: &str, text: &str) {
-    harness.get_by_role_and_label(Role::SpinButton, label).focus();
-    harness.run();
-    for c in text.chars() {
-        harness.get_by_role_and_label(Role::SpinButton, label).type_text(&c.to_string());
-        harness.run();
-    }
-    harness.key_press(egui::Key::Enter);
-    harness.run();
 }
 
 /// What `batch` says of the same recordings under the tuner's current profile.
@@ -86,7 +51,7 @@ fn the_experiment_panel_follows_each_change_shows_a_selected_run_and_fits_from_t
     assert!(tuner.is_experiment());
     assert_eq!(tuner.runs().len(), 6);
     assert_eq!(tuner.labels(), ["stuck_0s", "stuck_15s"]);
-    let state = State { tuner, panel: PanelState::default(), viewer: Recorder::default() };
+    let state = State { tuner, panel: PanelState::default(), viewer: SinkLog::default() };
     let mut harness =
         Harness::builder().with_size(egui::vec2(460.0, 4000.0)).build_ui_state(run_panel, state);
     harness.run();
@@ -188,7 +153,7 @@ fn a_recording_that_cannot_be_read_is_listed_and_left_out() {
     let failures = tuner.failures();
     assert_eq!(failures.len(), 1);
     assert!(failures[0].file.ends_with("broken.mcap"));
-    let state = State { tuner, panel: PanelState::default(), viewer: Recorder::default() };
+    let state = State { tuner, panel: PanelState::default(), viewer: SinkLog::default() };
     let mut harness =
         Harness::builder().with_size(egui::vec2(460.0, 4000.0)).build_ui_state(run_panel, state);
     harness.run();
@@ -200,7 +165,7 @@ fn a_new_sampling_rate_rereads_every_run_in_the_background_and_keeps_the_run_sho
     let dir = tempfile::tempdir().expect("tempdir");
     let inputs = experiment(dir.path());
     let mut tuner = Tuner::load_inputs(&inputs, "husky", &|| {}).expect("load");
-    let mut viewer = Recorder::default();
+    let mut viewer = SinkLog::default();
     tuner.select(3, &mut viewer).expect("select");
     let shown = tuner.recording_path.clone();
     let ticks_before: Vec<usize> = tuner.runs().iter().map(|r| r.analysis.len()).collect();
@@ -227,4 +192,72 @@ fn a_new_sampling_rate_rereads_every_run_in_the_background_and_keeps_the_run_sho
 fn batch_of_profile(inputs: &[PathBuf], profile: &robot_vitals::profile::Profile) -> batch::ExperimentStats {
     let files = batch::collect_recordings(inputs).expect("recordings");
     batch::experiment_stats(&batch::run(&files, profile, &BatchOptions::default(), &|| {}).rows)
+}
+
+/// Every (task time s, value) the experiment's chunks in `sent` draw under `prefix`.
+fn drawn(sent: &[(String, rerun::log::Chunk)], prefix: &str) -> Vec<(f64, f64)> {
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let task = rerun::TimelineName::from(robot_vitals::viz::TASK_TIMELINE);
+    let mut out = Vec::new();
+    for (path, chunk) in sent.iter().filter(|(p, c)| p.starts_with(prefix) && !c.is_static()) {
+        let times = chunk.timelines().get(&task).unwrap_or_else(|| panic!("{path}: no task time"));
+        let values: Vec<f64> = chunk.iter_slices::<f64>(scalars).map(|v| v[0]).collect();
+        let times: Vec<i64> = times.times_raw().to_vec();
+        assert_eq!(times.len(), values.len(), "{path}");
+        out.extend(times.iter().zip(values).map(|(t, v)| (*t as f64 * 1e-9, v)));
+    }
+    out
+}
+
+/// Asserts that `frame` holds every point of `points`, with a margin, and the alarm level.
+fn assert_holds(what: &str, frame: &robot_vitals::viz::frames::PlotFrame, points: &[(f64, f64)]) {
+    assert!(!points.is_empty(), "{what}: nothing drawn, the test proves nothing");
+    for (t, v) in points {
+        assert!(frame.contains(*t, *v), "{what}: ({t:.2} s, {v:.3}) outside {frame:?}");
+    }
+    let lowest = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let first = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    assert!(frame.value[0] < lowest && frame.time_s[0] < first, "{what}: no margin: {frame:?}");
+}
+
+#[test]
+fn both_experiment_plots_open_on_every_runs_data_and_the_alarm_level_and_reframe_when_it_moves() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let inputs = experiment(dir.path());
+    let mut tuner = Tuner::load_inputs(&inputs, "husky", &|| {}).expect("load");
+    let frames = tuner.layout().frames.experiment.expect("the experiment's plots are framed");
+    let sent = tuner.full_update().expect("full update");
+    // What the plots draw, read back from the chunks the viewer gets, and checked against each
+    // run's own analysis: every tick of health on task time, and each run's average at T_comp.
+    let health = drawn(&sent, "experiment/health/run_");
+    let ticks: usize = tuner.runs().iter().map(|r| r.analysis.health().iter().flatten().count()).sum();
+    assert_eq!(health.len(), ticks, "every defined health of every run is drawn");
+    let alarm = drawn(&sent, "experiment/health/alarm");
+    assert!(alarm.iter().all(|(_, v)| *v == tuner.profile.health.alarm_below));
+    assert_holds(
+        "every run's health",
+        &frames.health,
+        &[health.clone(), alarm, drawn(&sent, "experiment/faults/")].concat(),
+    );
+    let scatter = drawn(&sent, "experiment/average_health/");
+    assert_eq!(
+        scatter.len(),
+        tuner.runs().iter().filter(|r| r.analysis.summary().average_health.is_some()).count()
+    );
+    assert_holds("average health at T_comp", &frames.scatter, &scatter);
+    // The nominal runs' first seconds and the alarm level are inside too (the view cut
+    // both).
+    let nominal_start = tuner.runs()[0].analysis.ticks().time_s(0);
+    assert!(frames.health.time_s[0] < nominal_start.min(0.0));
+
+    // An edit that drags the health down past the frame reframes the plots on the new data.
+    let mut viewer = SinkLog::default();
+    tuner.profile.health.alarm_below = frames.health.value[0] - 0.5;
+    let velocity = robot_vitals::vitals::by_id("velocity").expect("velocity");
+    tuner.profile.set_param(velocity, "b", -5.0);
+    tuner.apply(&mut viewer).expect("apply");
+    let again = viewer.reframes.last().and_then(|f| f.experiment).expect("the plots were framed again");
+    let health = drawn(&tuner.full_update().expect("full update"), "experiment/health/");
+    assert_holds("every run's health after the edit", &again.health, &health);
+    assert!(again.health.value[0] < frames.health.value[0]);
 }

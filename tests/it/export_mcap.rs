@@ -8,13 +8,13 @@
 use crate::common;
 use crate::common::husky;
 
-use common::cdr::{CdrReader, decode_float64};
+use common::cdr::{CdrReader, DiagnosticStatus as Status, decode_float64, decode_status};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::export::diagnostics::{self, Level};
 use robot_vitals::export::mcap::{DIAGNOSTICS_TOPIC, float_topics};
 use robot_vitals::inputs::Input;
@@ -82,16 +82,6 @@ fn csv_column(topic: &str) -> String {
     }
 }
 
-/// One decoded `diagnostic_msgs/msg/DiagnosticStatus`.
-#[derive(Debug, Clone)]
-struct Status {
-    level: u8,
-    name: String,
-    message: String,
-    hardware_id: String,
-    values: Vec<(String, String)>,
-}
-
 /// A decoded `diagnostic_msgs/msg/DiagnosticArray`: the health's status (its fields here) and the
 /// statuses after it (the vitals').
 struct Diagnostic {
@@ -103,16 +93,6 @@ struct Diagnostic {
     hardware_id: String,
     values: Vec<(String, String)>,
     vitals: Vec<Status>,
-}
-
-fn decode_status(r: &mut CdrReader) -> Status {
-    let level = r.u8();
-    let name = r.string();
-    let message = r.string();
-    let hardware_id = r.string();
-    let n = r.u32();
-    let values = (0..n).map(|_| (r.string(), r.string())).collect();
-    Status { level, name, message, hardware_id, values }
 }
 
 fn decode_diagnostics(data: &[u8]) -> Diagnostic {
@@ -355,7 +335,7 @@ fn out_mcap_reads_back_through_both_readers_with_every_value_the_csv_s() {
     let out = dir.path().join("vitals.mcap");
     let stdout = analyze(&[rec.as_os_str(), "--out".as_ref(), out.as_os_str()]);
     assert!(stdout.contains(&format!("wrote {}", out.display())), "{stdout}");
-    let (_, analysis) = analyse_file(&rec, &husky(), &mut |_| {}).unwrap();
+    let (_, analysis) = analyze_file(&rec, &husky(), &mut |_| {}).unwrap();
 
     let (profile, by_mcap, channels) = read_with_mcap_crate(&out);
     assert_eq!(profile, "ros2");
@@ -405,7 +385,7 @@ fn with_input_copies_every_recorded_message_beside_the_same_analysis() {
     let out = dir.path().join("both.mcap");
     let stdout = analyze(&[rec.as_os_str(), "--out".as_ref(), out.as_os_str(), "--with-input".as_ref()]);
     assert!(stdout.contains("copied from the recording"), "{stdout}");
-    let (_, analysis) = analyse_file(&rec, &husky(), &mut |_| {}).unwrap();
+    let (_, analysis) = analyze_file(&rec, &husky(), &mut |_| {}).unwrap();
     let (input_info, input) = read_with_crate(&rec);
     let (profile, by_mcap, channels) = read_with_mcap_crate(&out);
     assert_eq!(profile, "ros2");
@@ -557,7 +537,7 @@ fn a_silent_input_makes_its_ticks_stale() {
     let messages: Vec<_> =
         drive.messages().into_iter().filter(|m| m.topic != "/imu/data" || m.t_ns <= stop_ns).collect();
     common::write_mcap(&rec, messages);
-    let (_, analysis) = analyse_file(&rec, &husky(), &mut |_| {}).unwrap();
+    let (_, analysis) = analyze_file(&rec, &husky(), &mut |_| {}).unwrap();
     let ticks = analysis.ticks();
     for k in 0..analysis.len() {
         let t = ticks.time_s(k);
@@ -629,7 +609,7 @@ fn the_official_python_ros2_decoder_reads_every_message_as_the_csv_says() {
     std::fs::write(&script, DECODE_PY).unwrap();
     let run = Command::new(&python).arg(&script).arg(&out).output().expect("run python");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let (_, analysis) = analyse_file(&rec, &husky(), &mut |_| {}).unwrap();
+    let (_, analysis) = analyze_file(&rec, &husky(), &mut |_| {}).unwrap();
     let (_, by_crate) = read_with_crate(&out);
     let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&run.stdout)
         .lines()

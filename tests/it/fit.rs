@@ -9,7 +9,7 @@ use crate::common::husky;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::fit::{self, Degraded, FitOptions, FitResult, Outcome};
 use robot_vitals::profile::Profile;
 use robot_vitals::sim::{self, Scenario, SimConfig, Window};
@@ -91,7 +91,7 @@ fn simulate_runs() -> Runs {
 }
 
 fn analyse(path: &Path, profile: &Profile) -> Analysis {
-    analyse_file(path, profile, &mut |_| {}).expect("analyse").1
+    analyze_file(path, profile, &mut |_| {}).expect("analyse").1
 }
 
 fn adverse_events(analyses: &[Analysis], profile: &Profile) -> usize {
@@ -427,7 +427,7 @@ fn the_rho_search_recovers_the_health_to_t_comp_correlation_a_mistuned_profile_l
     base.set_param(laser, "b", -5.0);
     let runs: Vec<_> = files
         .iter()
-        .map(|f| robot_vitals::analysis::analyse_file(f, &base, &mut |_| {}).expect("analyse").1)
+        .map(|f| robot_vitals::analysis::analyze_file(f, &base, &mut |_| {}).expect("analyse").1)
         .collect();
     let refs: Vec<&robot_vitals::analysis::Analysis> = runs.iter().collect();
     let fitted = robot_vitals::fit::fit_rho(&refs, &base, 3);
@@ -440,7 +440,7 @@ fn the_rho_search_recovers_the_health_to_t_comp_correlation_a_mistuned_profile_l
     // The fitted profile really gives that ρ: analyse the runs afresh under it.
     let (mut h, mut t) = (Vec::new(), Vec::new());
     for f in &files {
-        let (_, a) = robot_vitals::analysis::analyse_file(f, &fitted.profile, &mut |_| {}).expect("analyse");
+        let (_, a) = robot_vitals::analysis::analyze_file(f, &fitted.profile, &mut |_| {}).expect("analyse");
         let s = a.summary();
         if let (Some(tc), Some(avg)) = (s.t_comp_s, s.average_health) {
             h.push(avg);

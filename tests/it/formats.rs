@@ -6,7 +6,7 @@
 //! The writers and message builders are the crate's test kit (`robot_vitals::testkit`).
 //!
 //! Each gives the same analysis as the zstd MCAP (ticks, every vital's signal, event and P,
-//! the health) through [`analyse_file`] with the Husky profile, and the binary's `inspect`
+//! the health) through [`analyze_file`] with the Husky profile, and the binary's `inspect`
 //! and `analyze` exit 0 on each, `inspect` naming every topic, its type and the role it fills.
 
 use crate::common;
@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use common::run;
-use robot_vitals::analysis::{Analysis, Observability, analyse_file};
+use robot_vitals::analysis::{Analysis, Observability, analyze_file};
 use robot_vitals::recording::messages::LaserScan;
 use robot_vitals::recording::{self, Encoding, Format, RosType};
 use robot_vitals::testkit::bag::{ConnectionRecords, Options};
@@ -466,7 +466,7 @@ fn every_variant_gives_the_analysis_of_the_zstd_mcap() {
     let analyses: Vec<Analysis> = recordings
         .iter()
         .map(|(v, path)| {
-            analyse_file(path, &profile, &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", v.name)).1
+            analyze_file(path, &profile, &mut |_| {}).unwrap_or_else(|e| panic!("{}: {e}", v.name)).1
         })
         .collect();
 

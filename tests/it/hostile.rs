@@ -2,7 +2,7 @@
 //! panic, a hang or an allocation sized by a corrupt length.
 //!
 //! Truncations (every length at a stride, and all of the first and last 200 bytes) and seeded
-//! random byte flips (many inside compressed chunks) are run through [`analyse_file`] for an
+//! random byte flips (many inside compressed chunks) are run through [`analyze_file`] for an
 //! MCAP written here and, where the shared data is present, for the real Jackal bag and its
 //! ROS 1 MCAP. Then one case each: an empty file, a wrong magic, a directory with no bag, a chunk
 //! whose CRC fails, a message shorter than its type, a scan claiming 4 billion ranges, a NaN goal.
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::messages::{self, LaserScan, encode_cdr};
 use robot_vitals::recording::{Encoding, RecordingInfo, RosType, Warning};
@@ -108,7 +108,7 @@ const FLIPS: usize = if cfg!(debug_assertions) { 100 } else { 300 };
 /// What went wrong in one case, if anything.
 fn run_case(path: &Path, profile: &Profile) -> Option<String> {
     let started = Instant::now();
-    let result = catch_unwind(AssertUnwindSafe(|| analyse_file(path, profile, &mut |_| {})));
+    let result = catch_unwind(AssertUnwindSafe(|| analyze_file(path, profile, &mut |_| {})));
     let elapsed = started.elapsed();
     match result {
         Err(panic) => {
@@ -210,7 +210,7 @@ fn a_written_mcap_survives_every_truncation_and_random_flips() {
     let path = dir.path().join("drive.mcap");
     write_mcap(&path, drive(), Some(mcap::Compression::Zstd));
     let bytes = std::fs::read(&path).unwrap();
-    let (_, a) = analyse_file(&path, &husky(), &mut |_| {}).expect("the undamaged file reads");
+    let (_, a) = analyze_file(&path, &husky(), &mut |_| {}).expect("the undamaged file reads");
     assert!(a.ticks().warnings.is_empty(), "{:?}", a.ticks().warnings);
     assert!(a.len() >= 8);
     walk(&path, &husky(), bytes.len() / STRIDED, &mcap_chunks(&bytes), FLIPS);
@@ -233,7 +233,7 @@ fn the_real_ros1_mcap_survives_every_truncation_and_random_flips() {
 // ---- one case each ----
 
 fn analyse(path: &Path) -> Result<(RecordingInfo, Analysis), robot_vitals::analysis::AnalyseError> {
-    analyse_file(path, &husky(), &mut |_| {})
+    analyze_file(path, &husky(), &mut |_| {})
 }
 
 fn error_text(path: &Path) -> String {

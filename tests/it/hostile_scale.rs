@@ -13,6 +13,8 @@
 //! a 100 000-line manifest, two links to `.`; forever for a FIFO.
 
 #![cfg(unix)]
+// `wait4` gives a child's peak memory, and a `pre_exec` hook makes the spawn a fork (see `run`).
+#![allow(unsafe_code)]
 
 use crate::common;
 use crate::hostile_files;
@@ -354,7 +356,7 @@ fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
     // Past the profile check (a profile built in code), the grid stays bounded: no wrap.
     let mut p = Profile::built_in("husky").unwrap();
     p.sampling.rate_hz = 1e-300;
-    let (_, a) = robot_vitals::analysis::analyse_file(&path, &p, &mut |_| {}).expect("analyses");
+    let (_, a) = robot_vitals::analysis::analyze_file(&path, &p, &mut |_| {}).expect("analyses");
     assert!(a.len() <= 2, "{} ticks from 20 s", a.len());
 }
 

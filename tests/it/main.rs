@@ -8,6 +8,11 @@
 //! [`common::alloc`]. Areas that need a feature say so at the top of their module
 //! (`#![cfg(feature = "live")]`).
 
+// A test's panic is the failure it reports: its helpers may unwrap as its bodies may. And a test
+// tells one story, from the recording it writes to the last check: the length lint is the
+// product's.
+#![allow(clippy::unwrap_used, clippy::too_many_lines)]
+
 mod common;
 #[cfg(unix)]
 mod hostile_files;

@@ -272,12 +272,9 @@ fn decode_diagnostics(data: &[u8]) -> Diagnostic {
         1 + robot_vitals::vitals::REGISTRY.len(),
         "the health's status, then the vitals'"
     );
-    let level = r.u8();
-    let name = r.string();
-    let message = r.string();
-    let hardware_id = r.string();
-    let n = r.u32();
-    let values = (0..n).map(|_| (r.string(), r.string())).collect();
+    let common::cdr::DiagnosticStatus { level, name, message, hardware_id, values } =
+        common::cdr::decode_status(&mut r);
+    let values = values.into_iter().collect();
     // The vitals' statuses: each named after its vital, with its signal, event and P.
     for vital in robot_vitals::vitals::REGISTRY.iter() {
         r.u8();

@@ -10,7 +10,7 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use common::run;
-use robot_vitals::analysis::{Analysis, Observability, analyse_file};
+use robot_vitals::analysis::{Analysis, Observability, analyze_file};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::{self, Decoded, Format, messages};
 use robot_vitals::vitals::REGISTRY;
@@ -160,7 +160,7 @@ fn the_three_containers_give_the_same_analysis() {
     let profile = profile();
     let analyses: Vec<Analysis> = recordings
         .iter()
-        .map(|(_, path)| analyse_file(path, &profile, &mut |_| {}).unwrap_or_else(|e| panic!("{e}")).1)
+        .map(|(_, path)| analyze_file(path, &profile, &mut |_| {}).unwrap_or_else(|e| panic!("{e}")).1)
         .collect();
     let first = &analyses[0];
     assert!(first.len() >= 60, "{} ticks", first.len());

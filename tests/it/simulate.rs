@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::sim::{self, Condition, Scenario, SimConfig, SimError, SimReport, Window};
 use robot_vitals::vitals::REGISTRY;
 
@@ -26,7 +26,7 @@ fn run(config: &SimConfig) -> Run {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("run.mcap");
     let report = sim::simulate(config, &path).expect("simulate");
-    let analysis = analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
+    let analysis = analyze_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
     Run { _dir: dir, path, report, analysis }
 }
 
@@ -293,7 +293,7 @@ fn an_experiment_writes_levels_by_trials_and_t_comp_grows_with_the_rough_share()
         let level = levels.iter().position(|l| *l == t.level).expect("known level");
         let expected = dir.path().join(t.level.as_str()).join(format!("trial_{}.mcap", t.trial));
         assert_eq!(t.report.path, expected);
-        let analysis = analyse_file(&expected, &husky(), &mut |_| {}).expect("analyse").1;
+        let analysis = analyze_file(&expected, &husky(), &mut |_| {}).expect("analyse").1;
         t_comp[level][t.trial - 1] = analysis.end().t_comp_s.expect("every trial reaches the goal");
     }
     // Every trial has its own seed, so the patches of one level no longer nest in the next's
@@ -351,7 +351,7 @@ fn the_fault_file_of_a_stuck_run_covers_exactly_the_ticks_where_the_robot_is_hel
     assert_eq!(windows, vec![(10.0, 25.0)]);
     // In the analysis's time (seconds since the goal message): the raw odometry, which has no
     // noise, stays put over (k − 1, k] exactly on the ticks whose second lies in the window.
-    let a = analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
+    let a = analyze_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
     let ticks = a.ticks();
     let at = |k: usize| ticks.raw[k].map(|p| (p.x, p.y)).expect("raw odometry");
     let still: Vec<usize> = (1..a.len()).filter(|&k| at(k) == at(k - 1)).collect();
@@ -424,7 +424,7 @@ fn simulate_on_the_command_line_writes_what_analyze_reads() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("high-friction") && text.contains("wheels slip 40 %"), "{text}");
-    let analysis = analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
+    let analysis = analyze_file(&path, &husky(), &mut |_| {}).expect("analyse").1;
     assert_eq!(p(&analysis, "localisation", 10), 1.0);
     // The ground truth beside it, in the format `fit` and `evaluate` read.
     let faults = dir.path().join("cli.faults.yaml");
@@ -445,7 +445,7 @@ fn the_shipped_sample_data_shows_each_condition_on_its_vital() {
         let path = dir.join(format!("{stem}.mcap"));
         let size = std::fs::metadata(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).len();
         assert!(size < 2_000_000, "{stem}: {size} bytes");
-        analyse_file(&path, &husky(), &mut |_| {}).expect("analyse").1
+        analyze_file(&path, &husky(), &mut |_| {}).expect("analyse").1
     };
     let nominal = analyse("nominal");
     assert!(nominal.end().reached && nominal.adverse_events().is_empty());

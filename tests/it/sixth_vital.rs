@@ -11,7 +11,7 @@ use crate::common;
 use std::path::Path;
 use std::sync::Once;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::inputs::{Input, Ticks};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::RecordingInfo;
@@ -97,7 +97,7 @@ fn sample(name: &str) -> (Profile, RecordingInfo, Analysis) {
     register();
     let profile = Profile::built_in("husky").unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name);
-    let (info, analysis) = analyse_file(&path, &profile, &mut |_| {}).expect("analyse the sample");
+    let (info, analysis) = analyze_file(&path, &profile, &mut |_| {}).expect("analyse the sample");
     (profile, info, analysis)
 }
 
@@ -111,7 +111,7 @@ fn patrol(dir: &Path) -> Analysis {
     ]));
     config.duration_s = Some(120.0);
     robot_vitals::sim::simulate(&config, &path).expect("simulate a patrol");
-    analyse_file(&path, &Profile::built_in("husky").unwrap(), &mut |_| {}).expect("analyse the patrol").1
+    analyze_file(&path, &Profile::built_in("husky").unwrap(), &mut |_| {}).expect("analyse the patrol").1
 }
 
 fn spin_index() -> usize {
@@ -268,7 +268,7 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
     use egui_kittest::kittest::Queryable as _;
     use rerun::external::egui;
     use rerun::external::egui::accesskit::Role;
-    use robot_vitals::app::panel::{self, Action, PanelState};
+    use robot_vitals::app::panel::{self, PanelState};
     use robot_vitals::app::tuner::{Tuner, ViewerSink};
 
     #[derive(Default)]
@@ -287,9 +287,7 @@ fn the_panel_shows_its_constants_and_an_edit_reanalyses_it() {
     let mut harness = Harness::builder().with_size(egui::vec2(420.0, 3000.0)).build_ui_state(
         |ui, (tuner, panel, sent): &mut (Tuner, PanelState, Sent)| {
             for action in panel::show(ui, tuner, panel) {
-                if action == Action::Changed {
-                    tuner.apply(sent).expect("apply");
-                }
+                tuner.act(action, sent).expect("act");
             }
         },
         state,

@@ -247,7 +247,7 @@ mod window {
     use egui_kittest::kittest::Queryable as _;
     use rerun::external::egui;
     use robot_vitals::analysis::Observability;
-    use robot_vitals::app::panel::{self, Action, PanelState};
+    use robot_vitals::app::panel::{self, PanelState};
     use robot_vitals::app::tuner::{Tuner, ViewerSink};
 
     struct Null;
@@ -264,15 +264,7 @@ mod window {
 
     fn run_panel(ui: &mut egui::Ui, s: &mut State) {
         for action in panel::show(ui, &mut s.tuner, &mut s.panel) {
-            match action {
-                Action::Changed => {
-                    s.tuner.apply(&mut Null).expect("apply");
-                }
-                Action::UseSuggestedTopics => {
-                    s.tuner.use_suggested_topics(&mut Null).expect("suggested");
-                }
-                other => panic!("not expected: {other:?}"),
-            }
+            s.tuner.act(action, &mut Null).expect("act");
         }
     }
 

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::health::{AlarmRule, Combine};
 use robot_vitals::profile::Profile;
 use robot_vitals::sim::{self, Condition, Scenario, SimConfig};
@@ -17,7 +17,7 @@ fn husky() -> Profile {
 /// A sample recording's info and its analysis under `profile`.
 fn read_sample(name: &str, profile: &Profile) -> (robot_vitals::recording::RecordingInfo, Analysis) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_data").join(name);
-    analyse_file(&path, profile, &mut |_| {}).expect("analyse the sample")
+    analyze_file(&path, profile, &mut |_| {}).expect("analyse the sample")
 }
 
 fn sample(name: &str, profile: &Profile) -> Analysis {
@@ -33,7 +33,7 @@ fn a_patrol_s_goal_changes_raise_no_goal_progress_alarm_and_leave_no_blind_spot(
     let mut config = SimConfig::for_scenario(Scenario::of(&[Condition::Patrol]));
     config.duration_s = Some(300.0);
     let report = sim::simulate(&config, &path).expect("simulate a patrol");
-    let (_, a) = analyse_file(&path, &husky(), &mut |_| {}).unwrap();
+    let (_, a) = analyze_file(&path, &husky(), &mut |_| {}).unwrap();
     let ticks = a.ticks();
     let changes: Vec<usize> = (1..a.len()).filter(|k| ticks.goal[*k] != ticks.goal[k - 1]).collect();
     assert!(changes.len() >= 6, "{} goal changes in {} goals", changes.len(), report.goals);
@@ -104,7 +104,7 @@ fn a_goal_re_clicked_within_the_tolerance_is_the_same_goal() {
     let csv = |reclick: Option<f64>| {
         let path = dir.path().join(format!("drive_{reclick:?}.mcap"));
         straight_drive(&path, reclick);
-        let (_, a) = analyse_file(&path, &husky(), &mut |_| {}).unwrap();
+        let (_, a) = analyze_file(&path, &husky(), &mut |_| {}).unwrap();
         let mut out = Vec::new();
         robot_vitals::report::write_csv(&a, &mut out).unwrap();
         (String::from_utf8(out).unwrap(), a.summary())
@@ -126,7 +126,7 @@ fn a_robot_driving_away_from_its_goal_still_raises_goal_progress() {
         let path = dir.path().join(name);
         let config = SimConfig::for_scenario(scenario);
         sim::simulate(&config, &path).expect("simulate");
-        analyse_file(&path, &husky(), &mut |_| {}).unwrap().1
+        analyze_file(&path, &husky(), &mut |_| {}).unwrap().1
     };
     let away = run(Scenario::of(&[Condition::AwayFromGoal]), "away.mcap");
     let window = SimConfig::default().away_window;

@@ -1,55 +1,26 @@
 //! The tuning window's panel, driven through egui_kittest: a changed constant reaches the
 //! viewer, marks the profile dirty, saves and reloads; Revert undoes it. And the time from a
-//! change to a viewer store holding the new data, on a one-hour simulated recording.
+//! change to a viewer store holding the new data, on a one-hour simulated recording. Undo and
+//! redo through sixty edits, each step against `analyze` under its profile, from the keyboard
+//! too, and the edits in the saved profile's header.
 
 #![cfg(feature = "gui")]
 
 use crate::common;
 
-use common::viewer::{Recorder, Store};
+use common::viewer::{SinkLog, State, Store, run_panel, set_drag_value};
 
 use std::time::Instant;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use rerun::external::egui;
-use rerun::external::egui::accesskit::Role;
-use robot_vitals::analysis::analyse_file;
-use robot_vitals::app::panel::{self, Action, PanelState};
+use robot_vitals::analysis::analyze_file;
+use robot_vitals::app::actions::Action;
+use robot_vitals::app::panel::{self, PanelState};
 use robot_vitals::app::tuner::{Tuner, ViewerSink};
 use robot_vitals::profile::Profile;
 use robot_vitals::vitals;
-
-struct State {
-    tuner: Tuner,
-    panel: PanelState,
-    viewer: Recorder,
-}
-
-fn run_panel(ui: &mut egui::Ui, s: &mut State) {
-    for action in panel::show(ui, &mut s.tuner, &mut s.panel) {
-        match action {
-            Action::Changed => {
-                s.tuner.apply(&mut s.viewer).expect("apply");
-            }
-            Action::Save => {
-                s.tuner.save().expect("save");
-            }
-            Action::SaveAs(p) => s.tuner.save_as(&p).expect("save as"),
-            Action::Revert => {
-                s.tuner.revert(&mut s.viewer).expect("revert");
-            }
-            Action::Seek(t) => s.tuner.seek_task(&mut s.viewer, t),
-            Action::FitNominal => {
-                s.tuner.fit_as_nominal(&mut s.viewer).expect("fit");
-            }
-            Action::Select(i) => s.tuner.select(i, &mut s.viewer).expect("select"),
-            Action::UseSuggestedTopics => {
-                s.tuner.use_suggested_topics(&mut s.viewer).expect("suggested topics");
-            }
-        }
-    }
-}
 
 fn session(dir: &std::path::Path) -> State {
     let rec = dir.join("stop.mcap");
@@ -58,22 +29,11 @@ fn session(dir: &std::path::Path) -> State {
     let profile_path = dir.join("robot.yaml");
     Profile::built_in("husky").unwrap().save(&profile_path, &[]).unwrap();
     let tuner = Tuner::load(&rec, profile_path.to_str().unwrap(), &mut |_| {}).unwrap();
-    State { tuner, panel: PanelState::default(), viewer: Recorder::default() }
+    State { tuner, panel: PanelState::default(), viewer: SinkLog::default() }
 }
 
 /// Types `text` into the DragValue labelled `label`, as a keyboard user does: focus it (egui
 /// turns it into a text field with the old text selected), type one character a frame, Enter.
-fn set_drag_value(harness: &mut Harness<'_, State>, label: &str, text: &str) {
-    harness.get_by_role_and_label(Role::SpinButton, label).focus();
-    harness.run();
-    for c in text.chars() {
-        harness.get_by_role_and_label(Role::SpinButton, label).type_text(&c.to_string());
-        harness.run();
-    }
-    harness.key_press(egui::Key::Enter);
-    harness.run();
-}
-
 #[test]
 fn changing_a_constant_updates_the_viewer_marks_dirty_and_saves() {
     let dir = tempfile::tempdir().unwrap();
@@ -164,7 +124,7 @@ fn change_to_viewer_on_a_one_hour_recording_takes_under_50_ms() {
     robot_vitals::sim::simulate(&config, &rec).expect("simulate one hour");
     let mut profile = Profile::built_in("husky").unwrap();
     profile.sampling.rate_hz = 10.0;
-    let (info, analysis) = analyse_file(&rec, &profile, &mut |_| {}).unwrap();
+    let (info, analysis) = analyze_file(&rec, &profile, &mut |_| {}).unwrap();
     assert!(analysis.len() > 30_000, "{} ticks", analysis.len());
     let mut tuner = Tuner::new(rec.clone(), info, analysis, profile, None, "husky".into());
     let mut store = Store::new();
@@ -266,4 +226,176 @@ fn a_new_goal_tolerance_resends_every_series_cut_at_the_new_end() {
             assert_eq!(chunk.num_rows(), values.iter().flatten().count(), "{path}");
         }
     }
+}
+
+/// The CSV `analyze --out x.csv` writes for `analysis`.
+fn csv_of(analysis: &robot_vitals::analysis::Analysis) -> String {
+    let mut out = Vec::new();
+    robot_vitals::report::write_csv(analysis, &mut out).expect("CSV");
+    String::from_utf8(out).expect("UTF-8")
+}
+
+/// The `k`-th edit of a sequence that walks the P constants of every vital `analysis` observes in
+/// turn: each constant moved by a growing amount from its default, so that no two steps give the
+/// same profile, and each moves the numbers.
+fn edit(profile: &mut Profile, analysis: &robot_vitals::analysis::Analysis, k: usize) {
+    let observed = |i: usize| *analysis.observability(i) == robot_vitals::analysis::Observability::Observed;
+    let constants: Vec<(&'static dyn vitals::Vital, &'static str, f64)> = vitals::registry()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| observed(*i))
+        .map(|(_, v)| v)
+        .flat_map(|v| {
+            v.params()
+                .iter()
+                .filter(|p| p.stage == vitals::Stage::Probability && p.kind == vitals::ParamKind::Real)
+                .map(move |p| (*v, p.key, p.default))
+        })
+        .collect();
+    let (vital, key, default) = constants[k % constants.len()];
+    let step = 0.05 * (k + 1) as f64 * default.abs().max(0.1);
+    profile.set_param(vital, key, default + step);
+}
+
+#[test]
+fn sixty_edits_undo_and_redo_each_to_the_analysis_of_its_profile_and_the_saved_header_lists_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(dir.path());
+    let rec = s.tuner.recording_path.clone();
+    // The profile of every step, the loaded one first, and the CSV `analyze` gives under it.
+    let mut steps = vec![s.tuner.profile.clone()];
+    for k in 0..60 {
+        let analysis = s.tuner.analysis().clone();
+        edit(&mut s.tuner.profile, &analysis, k);
+        s.tuner.act(Action::Changed, &mut s.viewer).unwrap();
+        s.tuner.act(Action::EditEnded, &mut s.viewer).unwrap();
+        steps.push(s.tuner.profile.clone());
+    }
+    assert_eq!(s.tuner.history().edits(), 60);
+    let expected: Vec<String> = steps
+        .iter()
+        .map(|p| csv_of(&robot_vitals::analysis::analyze_file(&rec, p, &mut |_| {}).unwrap().1))
+        .collect();
+    let still: Vec<usize> = (1..=60).filter(|k| expected[k - 1] == expected[*k]).collect();
+    // Some constants move nothing on this drive (no drift for the localisation's gain to act on):
+    // most must, or the comparisons below prove little.
+    assert!(still.len() <= 20, "the edits must move the numbers; these did not: {still:?}");
+    assert_eq!(csv_of(s.tuner.analysis()), expected[60]);
+
+    for k in (0..60).rev() {
+        s.tuner.act(Action::Undo, &mut s.viewer).unwrap();
+        assert_eq!(s.tuner.profile, steps[k], "undo to step {k}");
+        assert!(csv_of(s.tuner.analysis()) == expected[k], "undo to step {k}: not analyze's numbers");
+    }
+    assert!(!s.tuner.history().can_undo());
+    assert!(!s.tuner.is_dirty());
+    for k in 1..=60 {
+        s.tuner.act(Action::Redo, &mut s.viewer).unwrap();
+        assert_eq!(s.tuner.profile, steps[k], "redo to step {k}");
+        assert!(csv_of(s.tuner.analysis()) == expected[k], "redo to step {k}: not analyze's numbers");
+    }
+    assert!(!s.tuner.history().can_redo());
+
+    // Back three, and the header of the saved file says the 57 edits in force, in order.
+    for _ in 0..3 {
+        s.tuner.act(Action::Undo, &mut s.viewer).unwrap();
+    }
+    s.tuner.act(Action::Save, &mut s.viewer).unwrap();
+    let path = s.tuner.profile_path.clone().unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(Profile::from_file(&path).unwrap(), steps[57]);
+    let header: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+    assert!(header.iter().any(|l| l.contains("the edits of the session, oldest first")), "{header:#?}");
+    let numbered: Vec<&str> = header
+        .iter()
+        .filter(|l| l.trim_start_matches(['#', ' ']).starts_with(char::is_numeric))
+        .copied()
+        .collect();
+    assert_eq!(numbered.len(), 57, "{header:#?}");
+    let first = vitals::registry()[0];
+    let spec = first
+        .params()
+        .iter()
+        .find(|p| p.stage == vitals::Stage::Probability && p.kind == vitals::ParamKind::Real)
+        .unwrap();
+    assert!(numbered[0].contains(&format!("1. {} {} ", first.id(), spec.key)), "{}", numbered[0]);
+    assert!(numbered[56].contains("57. "), "{}", numbered[56]);
+
+    // An edit after an undo drops what could be redone.
+    let analysis = s.tuner.analysis().clone();
+    edit(&mut s.tuner.profile, &analysis, 99);
+    s.tuner.act(Action::Changed, &mut s.viewer).unwrap();
+    assert!(!s.tuner.history().can_redo());
+    assert_eq!(s.tuner.history().edits(), 58);
+}
+
+#[test]
+fn ctrl_z_undoes_and_ctrl_shift_z_redoes_from_the_keyboard_and_a_typed_value_is_one_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let state = session(dir.path());
+    let loaded = state.tuner.profile.clone();
+    let mut harness = Harness::builder().with_size(egui::vec2(420.0, 2400.0)).build_ui_state(
+        |ui, s: &mut State| {
+            for action in panel::shortcuts(ui.ctx()) {
+                s.tuner.act(action, &mut s.viewer).expect("act");
+            }
+            run_panel(ui, s);
+        },
+        state,
+    );
+    harness.run();
+    // Three keystrokes (2, 2., 2.5), two of them changes: one step.
+    set_drag_value(&mut harness, "velocity a", "2.5");
+    let edited = harness.state().tuner.profile.clone();
+    assert_eq!(edited.param_value(vitals::by_id("velocity").unwrap(), "a"), 2.5);
+    assert_eq!(harness.state().tuner.history().edits(), 1);
+    // Off the field, so that the keys are the window's and not the text field's.
+    harness.key_press(egui::Key::Escape);
+    harness.run();
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().tuner.profile, loaded, "Ctrl+Z: back to the loaded profile");
+    harness.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().tuner.profile, edited, "Ctrl+Shift+Z: the edit again");
+    assert!(
+        harness.state().tuner.status.starts_with("redone: velocity a"),
+        "{}",
+        harness.state().tuner.status
+    );
+}
+
+#[test]
+fn the_world_view_of_one_run_frames_its_whole_path_and_the_health_plot_every_value_and_level() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(dir.path());
+    let layout = s.tuner.layout();
+    let world = layout.world.expect("the world is framed");
+    let a = s.tuner.analysis();
+    let ticks = a.ticks();
+    let n = a.len();
+    let path: Vec<[f64; 2]> =
+        ticks.ekf.iter().take(n).chain(ticks.raw.iter().take(n)).flatten().map(|p| [p.x, p.y]).collect();
+    assert!(path.len() > 20, "a path to frame");
+    let span_x = path.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max)
+        - path.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    for [x, y] in &path {
+        assert!(
+            world.x_m[0] < *x && *x < world.x_m[1] && world.y_m[0] < *y && *y < world.y_m[1],
+            "({x}, {y}) outside {world:?}"
+        );
+    }
+    // The frame is the path's, not the scans': at most the path and its margin.
+    assert!(world.x_m[1] - world.x_m[0] <= span_x * 1.2 + 2.0 + 1e-9, "{world:?}");
+    // The health plot holds the health, P(suffering) and the alarm level.
+    let value = layout.frames.run_health.expect("the health plot is framed");
+    let h = &s.tuner.profile.health;
+    for v in a.health().iter().chain(a.p_suffering()).flatten().chain([&h.alarm_below]) {
+        assert!(value[0] < *v && *v < value[1], "{v} outside {value:?}");
+    }
+    // An alarm level moved below the frame reframes the plot.
+    s.tuner.profile.health.alarm_below = value[0] - 1.0;
+    s.tuner.apply(&mut s.viewer).unwrap();
+    let again = s.viewer.reframes.last().and_then(|f| f.run_health).expect("reframed");
+    assert!(again[0] < s.tuner.profile.health.alarm_below);
 }

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::viewer::{Recorder, Store};
+use common::viewer::{SinkLog, Store};
 use common::zenoh::{free_port, loopback_options, messages, peer, replay, until_subscribed};
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
@@ -163,7 +163,7 @@ fn a_live_stream_grows_the_window_and_an_edit_retunes_its_whole_history_as_analy
 #[test]
 fn the_rate_and_the_topics_are_refused_while_live_and_the_panel_shows_them_fixed() {
     let mut tuner = live_tuner(free_port(), None, Duration::from_secs(20));
-    let mut viewer = Recorder::default();
+    let mut viewer = SinkLog::default();
     let rate = tuner.profile.sampling.rate_hz;
     tuner.profile.sampling.rate_hz = rate * 2.0;
     assert_eq!(tuner.apply(&mut viewer).expect("apply"), Applied::Nothing);

@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use robot_vitals::analysis::{Analysis, analyse_file};
+use robot_vitals::analysis::{Analysis, analyze_file};
 use robot_vitals::ceiling::{self, Reach};
 use robot_vitals::profile::Profile;
 use robot_vitals::recording::messages::{Header2, Imu, LaserScan, Odometry};
@@ -53,7 +53,7 @@ fn turtlebot_profile() -> Profile {
 }
 
 fn analyse(path: &Path, profile: &Profile) -> Analysis {
-    analyse_file(path, profile, &mut |_| {}).expect("analyse").1
+    analyze_file(path, profile, &mut |_| {}).expect("analyse").1
 }
 
 #[test]

@@ -40,7 +40,7 @@ pub(crate) use self::sqlite::MAGIC;
 use self::sqlite::{Db3File, describe, quoted};
 pub use super::budget::MAX_TEMP_BYTES as MAX_DECOMPRESSED_FILE_BYTES;
 use super::budget::{MAX_TEMP_BYTES, MAX_TOPICS};
-use super::rosbag2::{files_with_extension, read_metadata};
+use super::rosbag2::{Metadata, files_with_extension};
 use super::{
     Format, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic, Warning, same_topic,
 };
@@ -83,16 +83,8 @@ impl Db3Recording {
 
     /// Opens a rosbag2 directory of `.db3` files: those its `metadata.yaml` lists, in order (all
     /// `.db3` files of the directory, sorted, when it lists none), compressed as it says.
-    pub fn open_rosbag2(dir: &Path) -> Result<Self, RecordingError> {
-        let metadata = read_metadata(dir)?.unwrap_or_default();
-        if let Some(storage) = &metadata.storage
-            && storage != "sqlite3"
-        {
-            return Err(RecordingError::NotARecording {
-                path: dir.to_owned(),
-                reason: format!("rosbag2 storage `{storage}` is not SQLite"),
-            });
-        }
+    /// `metadata` is the directory's, parsed and its storage told by [`super::open`].
+    pub(crate) fn open_rosbag2(dir: &Path, metadata: Metadata) -> Result<Self, RecordingError> {
         let mode = compression::mode(
             &dir.join("metadata.yaml"),
             metadata.compression_mode.as_deref(),

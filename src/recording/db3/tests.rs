@@ -328,9 +328,4 @@ fn an_mcap_rosbag2_directory_is_still_read_by_the_mcap_reader() {
     let rec = recording::open(&bag).unwrap();
     assert_eq!(rec.info().format, Format::Rosbag2);
     assert_eq!(read_all(&bag, &[ODOM, IMU]).0, expected(&msgs));
-    let err = match Db3Recording::open_rosbag2(&bag) {
-        Ok(_) => panic!("an MCAP bag opened as SQLite"),
-        Err(e) => e.to_string(),
-    };
-    assert!(err.contains("storage `mcap` is not SQLite"), "{err}");
 }

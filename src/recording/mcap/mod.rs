@@ -8,10 +8,10 @@
 //! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
 //! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
 //! footer) is read front to back, and its topics are learnt by a first pass at open. The record
-//! layer under both (summary, records, chunks) is in [`hardening`], which says why it is not the
-//! `mcap` crate's.
+//! layer under both (summary, records, chunks) is in [`record_layer`], which says why it is
+//! not the `mcap` crate's.
 
-mod hardening;
+mod record_layer;
 
 use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -21,12 +21,12 @@ use std::path::{Path, PathBuf};
 use mcap::records::{ChunkIndex, Record};
 use rayon::prelude::*;
 
-use self::hardening::{
+use self::record_layer::{
     McapDamage, decompress_chunk, linear_pass, parse_checked, read_summary, schema_of, walk_records,
 };
 use super::bounded::read_at;
 use super::budget::{HELD_CHUNK_BYTES, MAX_TOPICS};
-use super::rosbag2::{files_with_extension, read_metadata};
+use super::rosbag2::{Metadata, files_with_extension};
 use super::{
     Format, MAX_RECORD_BYTES, RawMessage, ReadOutcome, Recording, RecordingError, RecordingInfo, Topic,
     TopicSchema, Warning, same_topic,
@@ -71,17 +71,9 @@ impl McapRecording {
 
     /// Opens a rosbag2 directory of MCAP files: the files its `metadata.yaml` lists, in order
     /// (all `.mcap` files of the directory, sorted, when it lists none). A directory of another
-    /// storage is refused here; [`super::open`] sends `sqlite3` ones to [`super::db3`].
-    pub fn open_rosbag2(dir: &Path) -> Result<Self, RecordingError> {
-        let metadata = read_metadata(dir)?.unwrap_or_default();
-        if let Some(storage) = &metadata.storage
-            && storage != "mcap"
-        {
-            return Err(RecordingError::NotARecording {
-                path: dir.to_owned(),
-                reason: format!("rosbag2 storage `{storage}` is not MCAP"),
-            });
-        }
+    /// storage goes to its own reader: [`super::open`] tells the storage from `metadata`, which it
+    /// parsed, and sends `sqlite3` directories to [`super::db3`].
+    pub(crate) fn open_rosbag2(dir: &Path, metadata: Metadata) -> Result<Self, RecordingError> {
         // MCAP compresses its own chunks; rosbag2's file or message compression on top of it
         // is rare, and not read here.
         if let Some(mode) = &metadata.compression_mode {

@@ -14,9 +14,14 @@
 //! in one go ([`byteorder::ByteOrder::read_f32_into`]), and [`locate_scan`] checks a scan without
 //! copying them at all. The other types are a header and then fixed blocks of `float64`: the
 //! header is read through serde, the block is checked whole and only the values kept are read.
+//!
+//! Over 600 lines: the message types and the one decoder that reads each field of them, with
+//! every length checked, for both wire formats.
 
 mod cdr;
 mod ros1;
+#[cfg(any(test, feature = "testkit"))]
+mod ros1_encode;
 
 use byteorder::ByteOrder as _;
 use serde::{Deserialize, Serialize};
@@ -589,10 +594,16 @@ pub fn encode_cdr<T: Serialize>(message: &T) -> Vec<u8> {
 }
 
 /// Serialises a message in the ROS 1 wire format, as a bag's message data holds it (no length
-/// prefix). Use the `Header1` variant of a type. Used by the tests to write ROS 1 recordings.
+/// prefix). Use the `Header1` variant of a type. For the tests and the test kit, which write ROS 1
+/// recordings; the tool itself writes none.
+///
+/// # Panics
+/// When the message cannot be written: a string or sequence longer than the format's u32 length.
+/// The kit's messages are built by tests, so that is a test's mistake, said at once rather than
+/// written as an empty message.
+#[cfg(any(test, feature = "testkit"))]
 pub fn encode_ros1<T: Serialize>(message: &T) -> Vec<u8> {
-    // As for CDR: plain structs of numbers, strings, vectors and arrays always serialise.
-    ros1::encode(message).unwrap_or_default()
+    ros1_encode::encode(message).unwrap_or_else(|e| panic!("a test message does not serialise as ROS 1: {e}"))
 }
 
 #[cfg(test)]

@@ -11,6 +11,9 @@
 //! One binary has one global allocator, so the three live here together; the bookkeeping is a few
 //! atomics and const-initialised thread-local cells, which neither allocate nor unwind.
 
+// An allocator is unsafe code by its trait's contract.
+#![allow(unsafe_code)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};

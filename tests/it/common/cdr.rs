@@ -69,3 +69,29 @@ pub fn decode_float64(data: &[u8]) -> f64 {
     r.end();
     v
 }
+
+/// A decoded `diagnostic_msgs/msg/DiagnosticStatus`.
+#[derive(Debug)]
+pub struct DiagnosticStatus {
+    /// OK 0, WARN 1, ERROR 2, STALE 3.
+    pub level: u8,
+    /// Its name.
+    pub name: String,
+    /// Its message.
+    pub message: String,
+    /// Its hardware id.
+    pub hardware_id: String,
+    /// Its key-value pairs, in order.
+    pub values: Vec<(String, String)>,
+}
+
+/// Reads one `DiagnosticStatus` at the reader's position.
+pub fn decode_status(r: &mut CdrReader) -> DiagnosticStatus {
+    let level = r.u8();
+    let name = r.string();
+    let message = r.string();
+    let hardware_id = r.string();
+    let n = r.u32();
+    let values = (0..n).map(|_| (r.string(), r.string())).collect();
+    DiagnosticStatus { level, name, message, hardware_id, values }
+}

@@ -7,6 +7,8 @@
 //! out, because the cases are what no writer would make: a chunk index naming one chunk twenty
 //! thousand times, 65 535 channels, chunks of 256 MiB.
 
+// `mkfifo` makes the FIFO case: libc, unsafe by its signature.
+#![allow(unsafe_code)]
 #![allow(dead_code)]
 
 use std::io::Write as _;

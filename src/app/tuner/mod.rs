@@ -7,6 +7,10 @@
 //! selected run's changed series and the experiment's plots; the selected run is shown in full
 //! as a single recording is.
 //!
+//! The experiment's side is in `experiment` (its figures, frames and runs, the fit from the
+//! nominal runs), the background re-read and the live poll in `reread`, undo and redo beside it
+//! in [`super::actions`].
+//!
 //! It knows nothing of egui or of the viewer: the panel edits [`Tuner::profile`] and calls
 //! [`Tuner::apply`], which recomputes only what the edit touched and hands the new series to a
 //! [`ViewerSink`]. A change of the sampling rate or of the topics needs the recording read
@@ -15,18 +19,21 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc;
 
 use rerun::log::Chunk;
 
-use crate::analysis::{Analysis, Changes, SeriesKey, Summary, analyse_file_or_empty, needs_resample};
+mod experiment;
+mod reread;
+
+use super::history::EditHistory;
+use crate::analysis::{Analysis, Changes, SeriesKey, Summary, analyze_file_or_empty, needs_resample};
 use crate::evaluate::Run;
-use crate::experiment::{Experiment, Figures, health_moved};
+use crate::experiment::{Experiment, health_moved};
 use crate::profile::Profile;
 use crate::recording::RecordingInfo;
 use crate::viz::{self, VizError};
+pub use experiment::{ExperimentState, run_name};
+use reread::Resample;
 
 /// Where the tuner sends what changed: the embedded viewer, or a test's recorder.
 pub trait ViewerSink {
@@ -40,6 +47,12 @@ pub trait ViewerSink {
     /// Moves the viewer's time cursor to `time_ns` on `timeline` (a timestamp on
     /// [`viz::TIMELINE`], a duration on [`viz::TASK_TIMELINE`]).
     fn seek(&mut self, timeline: &'static str, time_ns: i64);
+
+    /// Frames the plots on `frames` again (an edit moved the health out of, or well inside, the
+    /// frame they opened on). A viewer that keeps no layout ignores it.
+    fn reframe(&mut self, frames: &viz::frames::Frames) {
+        let _ = frames;
+    }
 }
 
 /// A [`ViewerSink`] that shows nothing: for polling a session before its window opens.
@@ -54,40 +67,6 @@ impl ViewerSink for NoViewer {
 /// Series as (entity path, chunk) pairs, the form a viewer's store takes.
 fn chunks_of(series: &[viz::Series]) -> Result<Vec<(String, Chunk)>, VizError> {
     series.iter().map(|s| Ok((s.path.clone(), s.to_chunk()?))).collect()
-}
-
-/// A background re-read after the sampling rate or the topics changed.
-struct Resample {
-    progress: Arc<AtomicU64>,
-    result: mpsc::Receiver<Result<Experiment, ResampleError>>,
-}
-
-/// Why a background re-read gave no analysis.
-#[derive(Debug, thiserror::Error)]
-enum ResampleError {
-    /// The recording could not be read at the new settings.
-    #[error("{0}")]
-    Failed(crate::analysis::AnalyseError),
-    /// No run of the experiment could be read at the new settings.
-    #[error("{0}")]
-    Experiment(crate::experiment::ExperimentError),
-    /// The reading thread ended without an answer (it panicked).
-    #[error("the re-read stopped")]
-    Stopped,
-}
-
-/// The experiment side of a session with several runs.
-pub struct ExperimentState {
-    /// The figures under the current profile.
-    pub figures: Figures,
-    /// The figures under the profile as loaded, to show how each edit moved them.
-    pub baseline: Figures,
-    /// How much each run's health moved with the last change (mean |ΔH| over its ticks).
-    pub moved: Vec<f64>,
-    /// The grace for detection, seconds (`evaluate`'s default).
-    pub grace_s: f64,
-    /// What the last fit from the nominal runs reported, one line each.
-    pub fit_report: Vec<String>,
 }
 
 /// One tuning session: a recording (or an experiment's runs) and the profile being fitted to it.
@@ -119,6 +98,11 @@ pub struct Tuner {
     sent: HashMap<SeriesKey, Vec<Option<f64>>>,
     resample: Option<Resample>,
     suggested: Option<(PathBuf, Vec<crate::mapping::Choice>)>,
+    /// Every edit of the session, for undo and redo (`super::actions`) and the saved header.
+    pub(super) history: EditHistory,
+    /// The frames the experiment's plots were last given, so that an edit reframes them only
+    /// when they change.
+    framed: Option<viz::frames::Frames>,
     /// With `tune --live`, the stream the one run grows from.
     #[cfg(feature = "live")]
     live: Option<super::live::LiveFeed>,
@@ -152,7 +136,7 @@ impl Tuner {
         progress: &mut dyn FnMut(f64),
     ) -> anyhow::Result<Self> {
         // A recording where the profile maps nothing opens too: its mapping is mended here.
-        let (info, analysis) = analyse_file_or_empty(recording, &profile, progress)?;
+        let (info, analysis) = analyze_file_or_empty(recording, &profile, progress)?;
         Ok(Self::new(recording.to_owned(), info, analysis, profile, path, spec.to_owned()))
     }
 
@@ -180,7 +164,7 @@ impl Tuner {
         if let ([input], [one]) = (inputs, files.as_slice())
             && input == one
         {
-            let (info, analysis) = analyse_file_or_empty(one, &profile, &mut |_| {})?;
+            let (info, analysis) = analyze_file_or_empty(one, &profile, &mut |_| {})?;
             done();
             return Ok(Self::new(one.clone(), info, analysis, profile, path, spec.to_owned()));
         }
@@ -234,6 +218,7 @@ impl Tuner {
             info: runs.infos[0].clone(),
             baseline: first.analysis.summary(),
             file_profile: profile.clone(),
+            history: EditHistory::new(profile.clone()),
             profile,
             profile_path,
             profile_source,
@@ -245,6 +230,7 @@ impl Tuner {
             sent: HashMap::new(),
             resample: None,
             suggested: None,
+            framed: None,
             #[cfg(feature = "live")]
             live: None,
         }
@@ -319,47 +305,6 @@ impl Tuner {
         &self.runs.infos
     }
 
-    /// The topics [`crate::mapping::suggest`] gives each role for the recording shown, computed
-    /// once per recording (it may read an odometry topic's covariance).
-    pub fn suggestions(&mut self) -> &[crate::mapping::Choice] {
-        let path = self.recording_path.clone();
-        if self.suggested.as_ref().is_none_or(|(p, _)| *p != path) {
-            let choices = crate::mapping::suggest(
-                &self.info,
-                &self.profile,
-                &mut crate::mapping::pose_variance_of(&path),
-            );
-            self.suggested = Some((path, choices));
-        }
-        self.suggested.as_ref().map_or(&[], |(_, c)| c.as_slice())
-    }
-
-    /// Where the suggested topics differ from the profile's for a role whose mapped topic the
-    /// recording does not have: what "use the suggested topics" would change.
-    pub fn suggestion_gains(&mut self) -> Vec<crate::mapping::Choice> {
-        let info = self.info.clone();
-        let profile = self.profile.clone();
-        self.suggestions()
-            .iter()
-            .filter(|c| {
-                let mapped_here = profile.topic_candidates(c.input).iter().any(|m| {
-                    crate::mapping::accepted(&info, c.input)
-                        .iter()
-                        .any(|t| crate::recording::same_topic(m, t))
-                });
-                c.topic.is_some() && !mapped_here
-            })
-            .cloned()
-            .collect()
-    }
-
-    /// Maps every role as [`Tuner::suggestions`] say, then applies (a background re-read).
-    pub fn use_suggested_topics(&mut self, viewer: &mut dyn ViewerSink) -> Result<Applied, VizError> {
-        let choices = self.suggestions().to_vec();
-        crate::mapping::apply(&mut self.profile, &choices);
-        self.apply(viewer)
-    }
-
     /// The run shown in full.
     pub fn selected(&self) -> usize {
         self.selected
@@ -370,21 +315,13 @@ impl Tuner {
         self.experiment.is_some()
     }
 
-    /// The labels of the runs, in order of first appearance, for their colours.
-    pub fn labels(&self) -> Vec<String> {
-        let mut labels: Vec<String> = Vec::new();
-        for r in &self.runs.runs {
-            if !labels.contains(&r.label) {
-                labels.push(r.label.clone());
-            }
-        }
-        labels
-    }
-
-    /// Where the layout starts: the run's rows, and the experiment tab with several runs.
-    pub fn layout(&self) -> viz::blueprint::Layout {
-        let layout =
+    /// Where the layout starts: the run's rows, and the experiment tab with several runs, its
+    /// plots framed on every run.
+    pub fn layout(&mut self) -> viz::blueprint::Layout {
+        let mut layout =
             viz::blueprint::Layout::of_runs(self.runs.runs.iter().map(|r| &r.analysis), self.is_experiment());
+        layout.frames = self.frames();
+        self.framed = Some(layout.frames);
         // Live, the path grows past any frame drawn now: the viewer frames it as it goes.
         if self.is_live() { viz::blueprint::Layout { world: None, ..layout } } else { layout }
     }
@@ -392,11 +329,6 @@ impl Tuner {
     /// Whether the edited profile differs from its file.
     pub fn is_dirty(&self) -> bool {
         self.profile.complete() != self.file_profile.complete()
-    }
-
-    /// Progress of a background re-read, when one runs.
-    pub fn resampling(&self) -> Option<f64> {
-        self.resample.as_ref().map(|r| f64::from_bits(r.progress.load(Ordering::Relaxed)))
     }
 
     /// Every series and the static world, for the first load and after a re-read.
@@ -423,27 +355,6 @@ impl Tuner {
             Some(origin) => series.into_iter().map(|s| s.with_task_time(origin)).collect(),
             None => series,
         }
-    }
-
-    /// The experiment's plots (every run's health, the scatter, the faults); none with one run.
-    fn experiment_chunks(&self) -> Result<Vec<(String, Chunk)>, VizError> {
-        if !self.is_experiment() {
-            return Ok(Vec::new());
-        }
-        let labels = self.labels();
-        let views: Vec<viz::experiment::RunView<'_>> = self
-            .runs
-            .runs
-            .iter()
-            .zip(&self.runs.infos)
-            .map(|(r, info)| viz::experiment::RunView {
-                name: run_name(r, info),
-                label_index: labels.iter().position(|l| *l == r.label).unwrap_or(0),
-                analysis: &r.analysis,
-                windows: r.windows.as_deref(),
-            })
-            .collect();
-        viz::experiment::chunks(&views, self.profile.health.alarm_below)
     }
 
     /// Keeps the values of the analysis's series just sent, for "keep the previous run".
@@ -477,9 +388,11 @@ impl Tuner {
                     .into();
                 return Ok(Applied::Nothing);
             }
+            self.history.record(&self.profile);
             self.start_resample();
             return Ok(Applied::Resampling);
         }
+        self.history.record(&self.profile);
         let before: Vec<Vec<Option<f64>>> = match &self.experiment {
             Some(_) => self.runs.runs.iter().map(|r| r.analysis.health().to_vec()).collect(),
             None => Vec::new(),
@@ -521,29 +434,8 @@ impl Tuner {
             }
         }
         viewer.replace(out);
+        self.reframe(viewer);
         Ok(Applied::Updated)
-    }
-
-    fn grace_s(&self) -> f64 {
-        self.experiment.as_ref().map_or(crate::evaluate::DEFAULT_GRACE_S, |e| e.grace_s)
-    }
-
-    /// Shows run `index` in full in place of the one shown: every entity of a run is dropped
-    /// and the new run's sent, on both timelines.
-    pub fn select(&mut self, index: usize, viewer: &mut dyn ViewerSink) -> Result<(), VizError> {
-        if index >= self.runs.runs.len() || index == self.selected {
-            return Ok(());
-        }
-        self.selected = index;
-        self.recording_path = self.runs.runs[index].file.clone();
-        self.info = self.runs.infos[index].clone();
-        self.baseline = self.runs.runs[index].analysis.summary();
-        self.sent.clear();
-        viewer.drop_entities(&RUN_ROOTS.map(str::to_owned));
-        let chunks = self.full_update()?;
-        viewer.replace(chunks);
-        self.status = format!("showing {}", self.info.name());
-        Ok(())
     }
 
     /// Moves the viewer to `start_s` seconds after t_s of the run shown, on the timeline the
@@ -554,114 +446,6 @@ impl Tuner {
             Some(_) => viewer.seek(viz::TASK_TIMELINE, offset_ns),
             None => viewer.seek(viz::TIMELINE, self.analysis().ticks().time_ns(0) as i64 + offset_ns),
         }
-    }
-
-    fn start_resample(&mut self) {
-        let progress = Arc::new(AtomicU64::new(0f64.to_bits()));
-        let (tx, rx) = mpsc::channel();
-        let (profile, p) = (self.profile.clone(), Arc::clone(&progress));
-        let files: Vec<PathBuf> = self.runs.runs.iter().map(|r| r.file.clone()).collect();
-        let files: Vec<PathBuf> =
-            files.into_iter().chain(self.runs.failures.iter().map(|f| f.file.clone())).collect();
-        let single = !self.is_experiment();
-        std::thread::spawn(move || {
-            let result = if single {
-                analyse_file_or_empty(&files[0], &profile, &mut |f| p.store(f.to_bits(), Ordering::Relaxed))
-                    .map(|(info, analysis)| Experiment {
-                        runs: vec![Run {
-                            file: files[0].clone(),
-                            label: String::new(),
-                            windows: None,
-                            analysis,
-                        }],
-                        infos: vec![info],
-                        failures: Vec::new(),
-                    })
-                    .map_err(ResampleError::Failed)
-            } else {
-                let n = files.len().max(1) as f64;
-                let done = std::sync::atomic::AtomicUsize::new(0);
-                let tick = || {
-                    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    p.store((k as f64 / n).to_bits(), Ordering::Relaxed);
-                };
-                Experiment::load_files(&files, &profile, &tick).map_err(ResampleError::Experiment)
-            };
-            let _ = tx.send(result);
-        });
-        self.resample = Some(Resample { progress, result: rx });
-        self.status = format!("re-reading {} recording(s)…", self.runs.runs.len());
-    }
-
-    /// Picks up a finished background re-read and sends the new analyses whole. Returns whether
-    /// one finished.
-    pub fn poll(&mut self, viewer: &mut dyn ViewerSink) -> Result<bool, VizError> {
-        #[cfg(feature = "live")]
-        if self.live.is_some() {
-            return self.poll_live(viewer);
-        }
-        let Some(resample) = &self.resample else { return Ok(false) };
-        let result = match resample.result.try_recv() {
-            Ok(r) => r,
-            Err(mpsc::TryRecvError::Empty) => return Ok(false),
-            Err(mpsc::TryRecvError::Disconnected) => Err(ResampleError::Stopped),
-        };
-        self.resample = None;
-        match result {
-            Ok(mut runs) => {
-                // Edits made while reading apply now.
-                runs.update(&self.profile);
-                // The run shown stays shown where it was read again.
-                let shown = self.recording_path.clone();
-                self.selected = runs.runs.iter().position(|r| r.file == shown).unwrap_or(0);
-                self.recording_path = runs.runs[self.selected].file.clone();
-                self.info = runs.infos[self.selected].clone();
-                self.runs = runs;
-                if let Some(state) = &mut self.experiment {
-                    state.figures = self.runs.figures(state.grace_s);
-                    state.moved = vec![0.0; self.runs.runs.len()];
-                }
-                self.sent.clear();
-                viewer.drop_entities(&RUN_ROOTS.map(str::to_owned));
-                let chunks = self.full_update()?;
-                viewer.replace(chunks);
-                self.status = format!("re-read at {} Hz", self.profile.sampling.rate_hz);
-            }
-            Err(e) => {
-                self.profile.sampling = self.analysis().profile().sampling.clone();
-                self.profile.topics = self.analysis().profile().topics.clone();
-                self.status = format!("re-read failed: {e}");
-            }
-        }
-        Ok(true)
-    }
-
-    /// Takes the live stream's latest snapshot, if new: retuned under the profile the analysis
-    /// is under (the last one applied) and sent whole. The summary's baseline becomes the
-    /// snapshot's own, under the monitor's profile, so the panel's deltas say what the edits do
-    /// to the same ticks. Returns whether one came.
-    #[cfg(feature = "live")]
-    fn poll_live(&mut self, viewer: &mut dyn ViewerSink) -> Result<bool, VizError> {
-        let Some(feed) = &mut self.live else { return Ok(false) };
-        if let Some(w) = feed.warnings().pop() {
-            self.status = w;
-        }
-        if let Some(end) = feed.ended() {
-            self.status = end.to_owned();
-        }
-        let Some(snapshot) = feed.take() else { return Ok(false) };
-        let mut analysis = Analysis::clone(&snapshot);
-        self.baseline = analysis.summary();
-        let applied = self.analysis().profile().clone();
-        analysis.update(&applied);
-        // The first ticks end the wait that `Tuner::live` announced.
-        if self.analysis().is_empty() && !analysis.is_empty() && self.status == WAITING {
-            self.status.clear();
-        }
-        self.runs.runs[0].analysis = analysis;
-        let chunks = self.full_update()?;
-        viewer.replace(chunks);
-        Ok(true)
     }
 
     /// Saves the edited profile to its file (atomically, the old one kept as `.bak`).
@@ -676,10 +460,15 @@ impl Tuner {
 
     /// Saves the edited profile to `path`, which becomes the profile's file.
     pub fn save_as(&mut self, path: &Path) -> anyhow::Result<()> {
-        let header = vec![
+        let mut header = vec![
             format!("{} profile, tuned with robot-vitals tune", self.profile.robot.name),
             format!("on {} (from {})", self.info.path.display(), self.profile_source),
         ];
+        let notes = self.history.notes();
+        if !notes.is_empty() {
+            header.push("the edits of the session, oldest first:".into());
+            header.extend(notes.into_iter().map(|n| format!("  {n}")));
+        }
         self.profile.save(path, &header)?;
         self.file_profile = self.profile.clone();
         self.profile_path = Some(path.to_owned());
@@ -688,47 +477,12 @@ impl Tuner {
     }
 
     /// Throws away the edits: back to the profile as in its file.
+    /// Undoable, as an edit is.
     pub fn revert(&mut self, viewer: &mut dyn ViewerSink) -> Result<Applied, VizError> {
+        self.history.seal();
         self.profile = self.file_profile.clone();
         self.status = "reverted to the file".into();
         self.apply(viewer)
-    }
-
-    /// Fits the profile with `robot-vitals fit` (default options): with one recording, that
-    /// recording taken as nominal operation; with an experiment, its nominal runs (labelled
-    /// `nominal`, or with an empty fault file) as nominal and the others, inside their fault
-    /// windows, as degraded. Then applies the fitted profile.
-    pub fn fit_as_nominal(&mut self, viewer: &mut dyn ViewerSink) -> Result<Applied, VizError> {
-        let fitted = match &self.experiment {
-            Some(_) => match self.runs.fit_from_nominal(&self.profile) {
-                Some(f) => f,
-                None => {
-                    self.status =
-                        "no nominal run (labelled nominal, or with an empty fault file) to fit from".into();
-                    return Ok(Applied::Nothing);
-                }
-            },
-            None => {
-                crate::fit::fit(&[self.analysis()], &[], &self.profile, &crate::fit::FitOptions::default())
-            }
-        };
-        let moved = fitted.changes.len();
-        let report = fit_lines(&fitted);
-        let name = std::mem::take(&mut self.profile.robot.name);
-        self.profile = fitted.profile;
-        self.profile.robot.name = name;
-        let applied = self.apply(viewer)?;
-        match &mut self.experiment {
-            Some(state) => {
-                state.fit_report = report;
-                self.status = format!(
-                    "fitted from {} nominal run(s): {moved} constant(s) moved",
-                    self.runs.nominal().len()
-                );
-            }
-            None => self.status = format!("fitted from this recording as nominal: {moved} constant(s) moved"),
-        }
-        Ok(applied)
     }
 
     /// Puts one vital's parameters (or, for `"health"`, the health settings) back to the paper's.
@@ -750,28 +504,3 @@ impl Tuner {
 const WAITING: &str = "waiting for the first tick…";
 
 const RUN_ROOTS: [&str; 4] = ["vitals", "health", "world", "profile"];
-
-/// A run's name in the legend and the run list: its label and its recording's name.
-pub fn run_name(run: &Run, info: &RecordingInfo) -> String {
-    if run.label.is_empty() { info.name() } else { format!("{}/{}", run.label, info.name()) }
-}
-
-/// What a fit reports that the panel shows: each vital's in-sample and held-out false-alarm
-/// rates (the held-out one refits without each nominal run in turn), and the thresholds moved.
-fn fit_lines(fit: &crate::fit::FitResult) -> Vec<String> {
-    let pct = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{:.1} %", 100.0 * v));
-    let mut out: Vec<String> = fit
-        .vitals
-        .iter()
-        .map(|v| {
-            format!(
-                "{}: false alarms {} in sample, {} held out",
-                v.id,
-                pct(v.after.false_alarm_rate),
-                pct(v.loo_false_alarm_rate)
-            )
-        })
-        .collect();
-    out.extend(fit.thresholds.iter().map(|t| t.line()));
-    out
-}

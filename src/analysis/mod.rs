@@ -13,17 +13,31 @@
 //! [`Analysis::new`] on all the ticks at once, since every stage is causal. Offline the analysis
 //! ends at T_comp; an open-ended one ([`Analysis::with_open_end`], what a monitor runs) goes on
 //! past it, since the robot does.
+//!
+//! Here the pipeline, once for the whole series ([`Analysis::update`]) and for the new ticks
+//! ([`Analysis::extend`]), sharing each step (P of an event, the combination at a tick, the
+//! alarms and adverse events); in `keys` what each cached stage was computed with, one typed key
+//! per stage; in `end` where the analysis ends (T_comp, or §V's abort); in `summary` the numbers
+//! `analyze` prints.
 
 use std::sync::Arc;
 
 use serde::Serialize;
 
+mod end;
+mod keys;
+mod summary;
+
 use crate::alarm::{self, AlarmState};
 use crate::health::{self, AdverseEvent, AlarmRule, WindowSum};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
-use crate::settings::{AlarmSettings, HealthSettings};
-use crate::vitals::{Stage, Vital, registry};
+use crate::settings::HealthSettings;
+use crate::vitals::{Context, Stage, Vital, registry};
+pub use end::End;
+use end::{EndRule, EndSearch};
+use keys::{CombineKey, EventsKey, HealthKey, StageKey};
+pub use summary::Summary;
 
 /// Whether going from `old` to `new` needs the recording read again (the tick grid or the
 /// inputs change), rather than an [`Analysis::update`]. The goal tolerance is one: the sampler
@@ -59,7 +73,8 @@ pub struct VitalSeries {
 #[derive(Debug, Clone, Default)]
 struct VitalCache {
     series: VitalSeries,
-    keys: [Option<Vec<f64>>; 3],
+    /// Per stage (signal, event, P), what it was computed with.
+    keys: [Option<StageKey>; 3],
 }
 
 /// What an [`Analysis::update`] recomputed, so that a viewer resends only that.
@@ -82,19 +97,6 @@ impl Changes {
     }
 }
 
-/// Where the analysis ends.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct End {
-    /// Number of ticks analysed.
-    pub ticks: usize,
-    /// Whether the last goal was reached.
-    pub reached: bool,
-    /// T_comp, seconds from t_s to reaching the last goal, when it was reached.
-    pub t_comp_s: Option<f64>,
-    /// When the trial was aborted by `task.abort_after_s` (seconds from t_s), if it was.
-    pub aborted_s: Option<f64>,
-}
-
 /// The analysis of one recording, kept up to date with a profile.
 #[derive(Debug, Clone)]
 pub struct Analysis {
@@ -102,7 +104,7 @@ pub struct Analysis {
     profile: Profile,
     observability: Vec<Observability>,
     vitals: Vec<VitalCache>,
-    combine_key: Option<Vec<f64>>,
+    combine_key: Option<CombineKey>,
     p_suffering: Vec<Option<f64>>,
     /// The tick that ends the health's warm-up ([`health::ends_warm_up`]), once found.
     warm_start: Option<usize>,
@@ -110,7 +112,7 @@ pub struct Analysis {
     p_complete: Vec<Option<f64>>,
     window_mean_p: Vec<Option<f64>>,
     alarms: Vec<Option<AlarmRule>>,
-    health_key: Option<Vec<f64>>,
+    health_key: Option<HealthKey>,
     health: Vec<Option<f64>>,
     /// The windowed sums of the health and of the window mean after the last tick, for
     /// [`Analysis::extend`].
@@ -127,28 +129,6 @@ pub struct Analysis {
     events: Vec<AdverseEvent>,
 }
 
-/// What the alarm and the adverse events are computed with, besides the series.
-#[derive(Debug, Clone, PartialEq)]
-struct EventsKey {
-    alarm: AlarmSettings,
-    alarm_below: f64,
-    alarm_p_above: Option<f64>,
-    window: usize,
-    ticks: usize,
-}
-
-impl EventsKey {
-    fn of(h: &HealthSettings, ticks: usize) -> Self {
-        Self {
-            alarm: h.alarm.clone(),
-            alarm_below: h.alarm_below,
-            alarm_p_above: h.alarm_p_above,
-            window: h.window,
-            ticks,
-        }
-    }
-}
-
 fn observability(vital: &dyn Vital, ticks: &Ticks) -> Observability {
     for input in vital.inputs() {
         let status = ticks.status(*input);
@@ -157,14 +137,6 @@ fn observability(vital: &dyn Vital, ticks: &Ticks) -> Observability {
         }
     }
     Observability::Observed
-}
-
-fn stage_key(vital: &dyn Vital, profile: &Profile, dt_s: f64, stage: Stage) -> Vec<f64> {
-    let ctx = profile.context(vital, dt_s);
-    let mut key = vec![dt_s];
-    key.extend(vital.params().iter().filter(|s| s.stage == stage).map(|s| ctx.param(s.key)));
-    key.extend(vital.globals().iter().filter(|(s, _)| *s == stage).map(|(_, g)| g.value(&profile.robot)));
-    key
 }
 
 impl Analysis {
@@ -228,7 +200,7 @@ impl Analysis {
                     Stage::Event => 1,
                     Stage::Probability => 2,
                 };
-                let key = stage_key(*vital, profile, dt, stage);
+                let key = StageKey::of(*vital, profile, dt, stage);
                 if !dirty && cache.keys[slot].as_ref() == Some(&key) {
                     continue;
                 }
@@ -240,38 +212,28 @@ impl Analysis {
                 match stage {
                     Stage::Signal => s.signal = vital.signal(&ctx, ticks),
                     Stage::Event => s.event = vital.event(&ctx, &s.signal),
-                    Stage::Probability => {
-                        s.p = s
-                            .event
-                            .iter()
-                            .map(|e| e.map(|e| vital.p_suffering(&ctx, e)).filter(|p| p.is_finite()))
-                            .collect();
-                    }
+                    Stage::Probability => s.p = p_of(*vital, &ctx, &s.event),
                 }
                 cache.keys[slot] = Some(key);
             }
         }
 
         // P(suffering): the enabled, observed vitals with their weights.
-        let mut combine_key = vec![profile.health.combine as u8 as f64];
-        for (i, vital) in registry().iter().enumerate() {
-            let on = profile.enabled(vital.id()) && self.observability[i] == Observability::Observed;
-            combine_key.extend([f64::from(u8::from(on)), profile.weight(vital.id())]);
-        }
+        let combine_key = CombineKey::of(profile, registry(), |i| {
+            profile.enabled(registry()[i].id()) && self.observability[i] == Observability::Observed
+        });
         let vitals_changed = changes.vitals.iter().any(Option::is_some);
         let members = members(&self.vitals, &self.observability, profile);
         if vitals_changed || self.combine_key.as_ref() != Some(&combine_key) {
             let mode = profile.health.combine;
-            self.p_suffering = (0..ticks.len())
-                .map(|k| health::combine(mode, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p)))))
-                .collect();
+            self.p_suffering = (0..ticks.len()).map(|k| combined_at(mode, &members, k)).collect();
             self.warm_start = find_warm_start(ticks, &members, 0);
             self.p_complete = health::after_warm_up(&self.p_suffering, self.warm_start);
             self.combine_key = Some(combine_key);
             changes.health = true;
         }
         let h = &profile.health;
-        let health_key = vec![h.window as f64, h.log_base];
+        let health_key = HealthKey::of(h);
         if changes.health || self.health_key.as_ref() != Some(&health_key) {
             // As `health::health` and `health::window_mean` compute them, keeping the sums'
             // state for `extend`.
@@ -296,12 +258,9 @@ impl Analysis {
         }
         let events_key = EventsKey::of(h, self.end.ticks);
         if changes.health || vitals_changed || self.events_key.as_ref() != Some(&events_key) {
-            let n = self.end.ticks;
-            let cut: Vec<health::Member<'_>> = members.iter().map(|(id, w, p)| (*id, *w, &p[..n])).collect();
-            let on: Vec<(&str, &[Option<f64>])> = cut.iter().map(|(id, _, p)| (*id, *p)).collect();
-            (self.alarms, self.alarm_state) =
-                alarm::series(h, dt, &self.health[..n], &self.window_mean_p[..n], &on);
-            self.events = health::adverse_events(&self.alarms, &self.health[..n], dt, h.window, &cut);
+            let cut = cut_at(&members, self.end.ticks);
+            (self.alarms, self.alarm_state, self.events) =
+                alarms_and_events(h, dt, self.end.ticks, &self.health, &self.window_mean_p, &cut);
             self.events_key = Some(events_key);
             changes.events = true;
         }
@@ -374,11 +333,7 @@ impl Analysis {
             s.event.extend(new);
             s.event.resize(n, None);
             s.p.truncate(from);
-            let p: Vec<Option<f64>> = s.event[from..]
-                .iter()
-                .map(|e| e.map(|e| vital.p_suffering(&ctx, e)).filter(|p| p.is_finite()))
-                .collect();
-            s.p.extend(p);
+            s.p.extend(p_of(*vital, &ctx, &s.event[from..]));
         }
         let members = members(&self.vitals, &self.observability, &profile);
         if self.warm_start.is_none() {
@@ -387,9 +342,7 @@ impl Analysis {
         let h = &profile.health;
         let w = h.window.max(1) as f64;
         for k in from..n {
-            let combined =
-                health::combine(h.combine, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p))));
-            self.p_suffering.push(combined);
+            self.p_suffering.push(combined_at(h.combine, &members, k));
             self.p_complete.push(health::after_warm_up_at(&self.p_suffering, self.warm_start, k));
             let base = h.log_base;
             self.health.push(self.health_sum.push(&self.p_complete, k, |p| health::entropy_term(p, base)));
@@ -400,18 +353,12 @@ impl Analysis {
         let end_moved = end != self.end;
         self.end = end;
         let new_n = end.ticks;
-        let members: Vec<health::Member<'_>> = registry()
-            .iter()
-            .enumerate()
-            .filter(|(i, v)| profile.enabled(v.id()) && self.observability[*i] == Observability::Observed)
-            .map(|(i, v)| (v.id(), profile.weight(v.id()), &self.vitals[i].series.p[..new_n]))
-            .collect();
+        let members = cut_at(&members, new_n);
         let old_events = self.events.len();
         let on: Vec<(&str, &[Option<f64>])> = members.iter().map(|(id, _, p)| (*id, *p)).collect();
         if new_n < old_n || self.alarms.len() != old_n {
-            (self.alarms, self.alarm_state) =
-                alarm::series(h, dt, &self.health[..new_n], &self.window_mean_p[..new_n], &on);
-            self.events = health::adverse_events(&self.alarms, &self.health[..new_n], dt, h.window, &members);
+            (self.alarms, self.alarm_state, self.events) =
+                alarms_and_events(h, dt, new_n, &self.health, &self.window_mean_p, &members);
         } else if new_n > old_n {
             self.alarms.extend(alarm::extend(
                 &mut self.alarm_state,
@@ -512,46 +459,6 @@ impl Analysis {
     pub fn adverse_events(&self) -> &[AdverseEvent] {
         &self.events
     }
-
-    /// The summary numbers.
-    pub fn summary(&self) -> Summary {
-        let defined: Vec<f64> = self.health().iter().flatten().copied().collect();
-        let average = (!defined.is_empty()).then(|| defined.iter().sum::<f64>() / defined.len() as f64);
-        let lowest = defined.iter().copied().reduce(f64::min);
-        let mean_p = registry()
-            .iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let p: Vec<f64> = self.vital(i).p.iter().flatten().copied().collect();
-                (v.id().to_owned(), (!p.is_empty()).then(|| p.iter().sum::<f64>() / p.len() as f64))
-            })
-            .collect();
-        let warm_up_ticks = self.health().iter().position(Option::is_some).unwrap_or(self.len());
-        let undefined_after_warm_up =
-            self.health().iter().skip(warm_up_ticks).filter(|h| h.is_none()).count();
-        Summary {
-            ticks: self.len(),
-            warm_up_ticks,
-            undefined_after_warm_up,
-            aborted_s: self.end.aborted_s,
-            duration_s: self.len().saturating_sub(1) as f64 * self.ticks.dt_s,
-            reached_goal: self.end.reached,
-            t_comp_s: self.end.t_comp_s,
-            average_health: average,
-            lowest_health: lowest,
-            adverse_events: self.events.clone(),
-            adverse_seconds: self.events.iter().map(|e| e.end_s - e.start_s + self.ticks.dt_s).sum(),
-            mean_p,
-            unobserved: registry()
-                .iter()
-                .zip(&self.observability)
-                .filter_map(|(v, o)| match o {
-                    Observability::Unobserved(why) => Some((v.id().to_owned(), why.clone())),
-                    Observability::Observed => None,
-                })
-                .collect(),
-        }
-    }
 }
 
 /// One vital's series, cut at the end of the analysis.
@@ -604,124 +511,7 @@ impl SeriesKey {
     }
 }
 
-/// The numbers `analyze` prints and `batch` tabulates.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Summary {
-    /// Ticks analysed.
-    pub ticks: usize,
-    /// Ticks before the first defined health: the warm-up, until every heard vital has a P
-    /// ([`health::ends_warm_up`]) and the window is full of such ticks.
-    pub warm_up_ticks: usize,
-    /// Ticks after the warm-up whose health is undefined: a window holding a tick where no
-    /// vital had a P (every input missing or silent at once).
-    pub undefined_after_warm_up: usize,
-    /// When `task.abort_after_s` ended the trial, seconds from t_s.
-    pub aborted_s: Option<f64>,
-    /// From t_s to the last tick analysed, seconds.
-    pub duration_s: f64,
-    /// Whether the last goal was reached within the tolerance.
-    pub reached_goal: bool,
-    /// T_comp, seconds, when the goal was reached.
-    pub t_comp_s: Option<f64>,
-    /// Mean of the health over the ticks where it is defined.
-    pub average_health: Option<f64>,
-    /// Lowest health.
-    pub lowest_health: Option<f64>,
-    /// The adverse events.
-    pub adverse_events: Vec<AdverseEvent>,
-    /// Total length of the adverse events, seconds.
-    pub adverse_seconds: f64,
-    /// Mean P(suffering) of each vital (registry order), where observed.
-    pub mean_p: Vec<(String, Option<f64>)>,
-    /// The vitals that could not be computed, and why.
-    pub unobserved: Vec<(String, String)>,
-}
-
-/// The search for T_comp as ticks are appended: the last goal's log time it is for, the next
-/// tick to look at, and the tick found; and, with `task.abort_after_s`, the search for the
-/// tick at which the trial is aborted.
-#[derive(Debug, Clone, Default)]
-struct EndSearch {
-    goal_ns: Option<u64>,
-    cursor: usize,
-    found: Option<usize>,
-    abort_cursor: usize,
-    aborted: Option<usize>,
-}
-
-/// What ends the task under a profile: the goal tolerance and the optional abort rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct EndRule {
-    tolerance_m: f64,
-    abort_after_s: Option<f64>,
-}
-
-impl EndRule {
-    fn of(profile: &Profile) -> Self {
-        Self { tolerance_m: profile.task.goal_tolerance, abort_after_s: profile.task.abort_after_s }
-    }
-}
-
-impl EndSearch {
-    /// Where the task ends, from where the search stopped: the first tick at or after the last
-    /// goal message with the fused position within the tolerance of the goal (T_comp), looked
-    /// for among the ticks not yet looked at, and again from the new goal's time when a goal
-    /// came; unless the trial was aborted before it (§V: stuck for `abort_after_s`). With
-    /// `open_end` the analysis goes on to the last tick.
-    fn scan(&mut self, ticks: &Ticks, rule: EndRule, open_end: bool) -> End {
-        if ticks.last_goal_ns != self.goal_ns || self.cursor > ticks.len() {
-            let from_ns = ticks.last_goal_ns.unwrap_or(0);
-            self.goal_ns = ticks.last_goal_ns;
-            self.found = None;
-            // Tick times increase: bisect for the first at or after the goal.
-            let (mut lo, mut hi) = (0, ticks.len());
-            while lo < hi {
-                let mid = lo + (hi - lo) / 2;
-                if ticks.time_ns(mid) < from_ns { lo = mid + 1 } else { hi = mid }
-            }
-            self.cursor = lo;
-        }
-        if self.found.is_none() {
-            self.found = (self.cursor..ticks.len()).find(|&k| {
-                matches!((ticks.ekf[k], ticks.goal[k]), (Some(p), Some([gx, gy])) if p.distance_to(gx, gy) <= rule.tolerance_m)
-            });
-            self.cursor = ticks.len();
-        }
-        if let Some(after_s) = rule.abort_after_s
-            && self.aborted.is_none()
-        {
-            let span = ((after_s / ticks.dt_s).ceil() as usize).max(1);
-            self.aborted =
-                (self.abort_cursor..ticks.len()).find(|&k| stuck(ticks, k, span, rule.tolerance_m));
-            self.abort_cursor = ticks.len();
-        }
-        match (self.found, self.aborted) {
-            (Some(k), aborted) if aborted.is_none_or(|a| k <= a) => End {
-                ticks: if open_end { ticks.len() } else { k + 1 },
-                reached: true,
-                t_comp_s: Some(ticks.time_s(k)),
-                aborted_s: None,
-            },
-            (_, Some(a)) => End {
-                ticks: if open_end { ticks.len() } else { a + 1 },
-                reached: false,
-                t_comp_s: None,
-                aborted_s: Some(ticks.time_s(a)),
-            },
-            _ => End { ticks: ticks.len(), reached: false, t_comp_s: None, aborted_s: None },
-        }
-    }
-}
-
-/// Whether the fused position has stayed within `tolerance_m` of where it was `span` ticks
-/// before tick `k`, on every tick between: the robot stuck (§V's abort rule).
-fn stuck(ticks: &Ticks, k: usize, span: usize, tolerance_m: f64) -> bool {
-    let Some(first) = k.checked_sub(span) else { return false };
-    let Some(origin) = ticks.ekf[first] else { return false };
-    (first..=k).all(|i| ticks.ekf[i].is_some_and(|p| p.distance_to(origin.x, origin.y) <= tolerance_m))
-}
-
-/// Why [`analyse_file`] gave no analysis: the recording could not be opened, or opened but
+/// Why [`analyze_file`] gave no analysis: the recording could not be opened, or opened but
 /// gave no ticks. The inner error is shown in the message rather than as a source, so that a
 /// chain printer (`{:#}`) names each cause once.
 #[derive(Debug, thiserror::Error)]
@@ -736,7 +526,7 @@ pub enum AnalyseError {
 
 /// Opens the recording at `path`, samples it under `profile` and analyses it: what every
 /// command starts with. `progress` gets the fraction read.
-pub fn analyse_file(
+pub fn analyze_file(
     path: &std::path::Path,
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
@@ -747,10 +537,10 @@ pub fn analyse_file(
     Ok((recording.info().clone(), Analysis::new(Arc::new(ticks), profile)))
 }
 
-/// [`analyse_file`], except that a recording with nothing on the topics the profile maps gives
+/// [`analyze_file`], except that a recording with nothing on the topics the profile maps gives
 /// an analysis of no ticks (every vital unobserved, each input saying why) instead of an error:
 /// what the tuning window opens on, so that the mapping can be mended in its panel.
-pub fn analyse_file_or_empty(
+pub fn analyze_file_or_empty(
     path: &std::path::Path,
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
@@ -785,6 +575,39 @@ fn members<'a>(
         .filter(|(i, v)| profile.enabled(v.id()) && observability[*i] == Observability::Observed)
         .map(|(i, v)| (v.id(), profile.weight(v.id()), vitals[i].series.p.as_slice()))
         .collect()
+}
+
+/// `members` with their P series cut to the first `n` ticks.
+fn cut_at<'a>(members: &[health::Member<'a>], n: usize) -> Vec<health::Member<'a>> {
+    members.iter().map(|(id, w, p)| (*id, *w, &p[..n])).collect()
+}
+
+/// Stage 3 of `vital` over `events`: P(suffering | event), `None` where there is no event or
+/// the curve gives no finite P. The same map for a whole series and for the ticks a live
+/// analysis adds.
+fn p_of(vital: &dyn Vital, ctx: &Context<'_>, events: &[Option<f64>]) -> Vec<Option<f64>> {
+    events.iter().map(|e| e.map(|e| vital.p_suffering(ctx, e)).filter(|p| p.is_finite())).collect()
+}
+
+/// P(suffering) at tick `k`: the members' P there, combined by `mode`.
+fn combined_at(mode: health::Combine, members: &[health::Member<'_>], k: usize) -> Option<f64> {
+    health::combine(mode, members.iter().filter_map(|(_, w, p)| p[k].map(|p| (*w, p))))
+}
+
+/// The alarm at each of the first `n` ticks (the end of the analysis) and the adverse events,
+/// with the alarm's state after the last, for [`Analysis::extend`]; `members` are cut at `n`.
+fn alarms_and_events(
+    h: &HealthSettings,
+    dt_s: f64,
+    n: usize,
+    health: &[Option<f64>],
+    window_mean_p: &[Option<f64>],
+    members: &[health::Member<'_>],
+) -> (Vec<Option<AlarmRule>>, AlarmState, Vec<AdverseEvent>) {
+    let on: Vec<(&str, &[Option<f64>])> = members.iter().map(|(id, _, p)| (*id, *p)).collect();
+    let (alarms, state) = alarm::series(h, dt_s, &health[..n], &window_mean_p[..n], &on);
+    let events = health::adverse_events(&alarms, &health[..n], dt_s, h.window, members);
+    (alarms, state, events)
 }
 
 /// The first tick from `from` on that ends the health's warm-up ([`health::ends_warm_up`]):
