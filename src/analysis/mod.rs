@@ -19,6 +19,9 @@
 //! alarms and adverse events); in `keys` what each cached stage was computed with, one typed key
 //! per stage; in `end` where the analysis ends (T_comp, or §V's abort); in `summary` the numbers
 //! `analyze` prints.
+//!
+//! Over 600 lines: the one pipeline, whole and tick by tick, and the accessors every command
+//! reads; its keys, T_comp's search and the summary are the submodules.
 
 use std::sync::Arc;
 

@@ -101,7 +101,7 @@ impl LiveStop {
 
 fn join(thread: &Thread) -> Option<Ended> {
     let handle = thread.handle.lock().unwrap_or_else(|e| e.into_inner()).take()?;
-    let end = handle.join().unwrap_or_else(|_| Err(LiveError::Sink("the monitor's thread panicked".into())));
+    let end = handle.join().unwrap_or(Err(LiveError::Panicked));
     let summary = Summary { line: describe(&end), failed: end.is_err() };
     *thread.summary.lock().unwrap_or_else(|e| e.into_inner()) = Some(summary);
     Some(end)
@@ -122,7 +122,7 @@ impl LiveFeed {
                     let _ = tx.send(w.to_owned());
                 })
             })
-            .map_err(|e| LiveError::Sink(format!("starting the monitor's thread: {e}")));
+            .map_err(LiveError::Spawn);
         let thread = Thread::default();
         let ended = match handle {
             Ok(h) => {

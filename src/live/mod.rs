@@ -82,8 +82,14 @@ pub enum LiveError {
         source: std::io::Error,
     },
     /// A sink (the Rerun stream) failed.
-    #[error("{0}")]
-    Sink(String),
+    #[error(transparent)]
+    Sink(#[from] monitor::SinkError),
+    /// The monitor's thread could not be started (`tune --live`).
+    #[error("starting the monitor's thread: {0}")]
+    Spawn(std::io::Error),
+    /// The monitor's thread panicked (`tune --live`).
+    #[error("the monitor's thread panicked")]
+    Panicked,
 }
 
 /// The Zenoh crate this module is built on, for a program (or a test) that opens sessions of

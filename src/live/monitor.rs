@@ -56,13 +56,32 @@ pub struct MonitorOptions {
 
 /// Something that takes each step's ticks as they come: the Rerun stream, a GUI's snapshots.
 pub trait LiveSink {
-    /// `step` completed on `analysis` (its ticks are `analysis`'s ticks `step.ticks`).
-    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), String>;
+    /// `step` completed on `analysis` (its ticks are `analysis`'s ticks `step.ticks`). An error
+    /// stops the monitor: the output it feeds is gone.
+    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), SinkError>;
 
     /// The monitor stops: flush what is held.
-    fn finish(&mut self, _analysis: &Analysis) -> Result<(), String> {
+    fn finish(&mut self, _analysis: &Analysis) -> Result<(), SinkError> {
         Ok(())
     }
+}
+
+/// Why a live output could not take a step or finish. Without the `viz` feature no output can
+/// fail (the snapshots only copy).
+#[derive(Debug, thiserror::Error)]
+pub enum SinkError {
+    /// The layout could not be made or sent.
+    #[cfg(feature = "viz")]
+    #[error("sending the layout to Rerun: {0}")]
+    Layout(#[from] crate::viz::VizError),
+    /// A series could not be logged.
+    #[cfg(feature = "viz")]
+    #[error("logging to Rerun: {0}")]
+    Log(#[from] rerun::RecordingStreamError),
+    /// What was logged could not be flushed.
+    #[cfg(feature = "viz")]
+    #[error("flushing to Rerun: {0}")]
+    Flush(#[from] rerun::sink::SinkFlushError),
 }
 
 /// The analysis so far as a GUI polls it: a copy taken at most every `every`, shared with
@@ -90,7 +109,7 @@ impl Snapshots {
 }
 
 impl LiveSink for Snapshots {
-    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), String> {
+    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), SinkError> {
         if step.ticks.is_empty() || self.last.is_some_and(|t| t.elapsed() < self.every) {
             return Ok(());
         }
@@ -99,7 +118,7 @@ impl LiveSink for Snapshots {
         Ok(())
     }
 
-    fn finish(&mut self, analysis: &Analysis) -> Result<(), String> {
+    fn finish(&mut self, analysis: &Analysis) -> Result<(), SinkError> {
         *self.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(Arc::new(analysis.clone()));
         Ok(())
     }
@@ -166,7 +185,7 @@ impl Outputs<'_, '_> {
             self.published += 1;
         }
         for sink in self.sinks.iter_mut() {
-            sink.step(live.analysis(), step).map_err(LiveError::Sink)?;
+            sink.step(live.analysis(), step)?;
         }
         Ok(())
     }
@@ -190,7 +209,7 @@ pub fn run(
             write_csv(live.analysis(), path)?;
         }
         for sink in sinks.iter_mut() {
-            sink.finish(live.analysis()).map_err(LiveError::Sink)?;
+            sink.finish(live.analysis())?;
         }
         let analysis = live.snapshot();
         return Ok(MonitorReport { stats: live.stats(), dropped: 0, published: 0, recorded: None, analysis });

@@ -12,7 +12,7 @@ use std::path::Path;
 use rerun::RecordingStream;
 
 use super::engine::Step;
-use super::monitor::LiveSink;
+use super::monitor::{LiveSink, SinkError};
 use crate::analysis::{Analysis, SeriesKey};
 use crate::vitals::{Stage, registry};
 use crate::viz::{TASK_TIMELINE, TIMELINE, blueprint, health_colour, series_path};
@@ -59,12 +59,12 @@ fn keys() -> Vec<SeriesKey> {
 }
 
 impl LiveSink for RerunSink {
-    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), String> {
+    fn step(&mut self, analysis: &Analysis, step: &Step) -> Result<(), SinkError> {
         if step.ticks.is_empty() {
             return Ok(());
         }
         if !self.layout_sent {
-            blueprint::Layout::of(analysis).send(&self.rec).map_err(|e| e.to_string())?;
+            blueprint::Layout::of(analysis).send(&self.rec)?;
             self.layout_sent = true;
         }
         let ticks = analysis.ticks();
@@ -77,9 +77,7 @@ impl LiveSink for RerunSink {
             self.rec.set_duration_secs(TASK_TIMELINE, t.saturating_sub(origin) as f64 / 1e9);
             for key in &keys {
                 if let Some(Some(v)) = key.values(analysis).get(k) {
-                    self.rec
-                        .log(series_path(*key), &rerun::Scalars::single(*v))
-                        .map_err(|e| e.to_string())?;
+                    self.rec.log(series_path(*key), &rerun::Scalars::single(*v))?;
                 }
             }
             if let Some(Some(p)) = ticks.ekf.get(k) {
@@ -87,13 +85,13 @@ impl LiveSink for RerunSink {
                 let point = rerun::Points2D::new([(p.x as f32, p.y as f32)])
                     .with_colors([health_colour(h, alarm)])
                     .with_radii([0.25f32]);
-                self.rec.log("world/robot", &point).map_err(|e| e.to_string())?;
+                self.rec.log("world/robot", &point)?;
             }
         }
         Ok(())
     }
 
-    fn finish(&mut self, _analysis: &Analysis) -> Result<(), String> {
-        self.rec.flush_blocking().map_err(|e| format!("flushing to Rerun: {e}"))
+    fn finish(&mut self, _analysis: &Analysis) -> Result<(), SinkError> {
+        Ok(self.rec.flush_blocking()?)
     }
 }

@@ -84,6 +84,19 @@ pub struct RecordingInfo {
 }
 
 impl RecordingInfo {
+    /// A recording at `path` in `format` with nothing known of it yet: what a reader fills in as
+    /// it reads the index.
+    pub fn empty(path: &Path, format: Format) -> Self {
+        Self {
+            path: path.to_owned(),
+            format,
+            topics: Vec::new(),
+            start_ns: None,
+            end_ns: None,
+            size_bytes: 0,
+        }
+    }
+
     /// The topic of this name, ignoring a leading slash.
     pub fn topic(&self, name: &str) -> Option<&Topic> {
         self.topics.iter().find(|t| same_topic(&t.name, name))

@@ -12,6 +12,9 @@
 //! into the same blueprint store at that view's path. Hand-written because no public API does
 //! it; [`Layout::blueprint_messages`] is tested to carry the bounds, so a changed SDK fails a
 //! test rather than the user's view.
+//!
+//! Over 600 lines with its tests, which read the blueprint's messages back through the
+//! private lookups of its views.
 
 use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
@@ -106,12 +109,17 @@ pub const EXPERIMENT_SCATTER_VIEW: &str = "average health at T_comp";
 pub const RUN_HEALTH_VIEW: &str = "health";
 
 /// The run view's top row, left to right: the health, the world, the adverse events (with the
-/// profile in a tab behind them). The world takes the widest share: with the tuning panel's
-/// default 380 px beside it, in a 1600 px window it is more than a third of the window's width.
-pub const TOP_ROW_SHARES: [f32; 3] = [0.9, 1.25, 0.45];
+/// profile in a tab behind them). The world takes the widest share: with the tuning panel beside
+/// it ([`PANEL_WIDTH_PX`]), in a 1600 px window it is more than a third of the window's width.
+pub const TOP_ROW_SHARES: [f32; 3] = [0.85, 1.45, 0.4];
 
-/// The top row's share of the run view's height, against 1 for each vital's row.
-pub const TOP_ROW_HEIGHT: f32 = 2.4;
+/// The top row's share of the run view's height, against 1 for each vital's row: the health's
+/// legend and the world need the height.
+pub const TOP_ROW_HEIGHT: f32 = 3.2;
+
+/// The tuning window's panel as wide as its widest row makes it, px: measured under Xvfb at
+/// 1600×900 on an experiment of 24 runs (it opens at 380 and grows to its content).
+pub const PANEL_WIDTH_PX: f32 = 530.0;
 
 /// Where a layout went: the blueprint store and the blueprint paths of the views a later
 /// [`reframe_messages`] frames again.
@@ -580,9 +588,12 @@ mod tests {
         assert_eq!(children[1], world, "the world between the health and the events: {children:?}");
         let got: Vec<f32> = top.iter_slices::<f32>(shares).flatten().copied().collect();
         assert_eq!(got, TOP_ROW_SHARES.to_vec());
-        // The viewer's width beside the panel's default 380 px, in a 1600 px window.
+        // The viewer's width beside the panel as wide as it grows, in a 1600 px window.
         let fraction = TOP_ROW_SHARES[1] / TOP_ROW_SHARES.iter().sum::<f32>();
-        assert!(fraction * (1600.0 - 380.0) >= 1600.0 / 3.0, "the world is {fraction} of the viewer");
+        assert!(
+            fraction * (1600.0 - PANEL_WIDTH_PX) >= 1600.0 / 3.0,
+            "the world is {fraction} of the viewer"
+        );
     }
 
     #[test]

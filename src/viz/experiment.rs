@@ -106,8 +106,8 @@ pub fn frames(runs: &[RunView<'_>], alarm_below: f64) -> Option<ExperimentFrames
     // The legend of the health: a line per label, the alarm level, and a fault entry per label
     // with windows.
     let faulty = runs.iter().filter(|r| r.windows.is_some_and(|w| !w.is_empty())).count().min(labels.len());
-    let health = PlotFrame::around(health)?.with_margins(labels.len() + 1 + faulty);
-    let scatter = PlotFrame::around(scatter).map_or(health, |f| f.with_margins(2 * labels.len()));
+    let health = PlotFrame::around(health)?.with_margins(labels.len() + 1 + faulty, 0.07);
+    let scatter = PlotFrame::around(scatter).map_or(health, |f| f.with_margins(2 * labels.len(), 0.07));
     Some(ExperimentFrames { health, scatter })
 }
 

@@ -29,16 +29,18 @@ impl PlotFrame {
         })
     }
 
-    /// Grown by a margin on every side (3 % of the time span, at least 1 s; 8 % of the value
-    /// span, at least 0.05), and above by `legend_rows` rows of the legend (7 % of the value span
-    /// each), so that the legend, in the top right corner, sits over no data.
-    pub(super) fn with_margins(self, legend_rows: usize) -> Self {
-        let dt = ((self.time_s[1] - self.time_s[0]) * 0.03).max(1.0);
+    /// Grown by a margin on every side (5 % of the time span, at least 2 s; 10 % of the value
+    /// span, at least 0.05), so that a point's marker is not cut at an edge, and above by
+    /// `legend_rows` rows of the legend (`row_share` of the value span each: the plot's height
+    /// against a row's, about 0.07 for a tall plot), so that the legend, in the top right
+    /// corner, sits over no data.
+    pub(super) fn with_margins(self, legend_rows: usize, row_share: f64) -> Self {
+        let dt = ((self.time_s[1] - self.time_s[0]) * 0.05).max(2.0);
         let span = (self.value[1] - self.value[0]).max(0.1);
-        let dv = (span * 0.08).max(0.05);
+        let dv = (span * 0.1).max(0.05);
         PlotFrame {
             time_s: [self.time_s[0] - dt, self.time_s[1] + dt],
-            value: [self.value[0] - dv, self.value[1] + dv + 0.07 * span * legend_rows as f64],
+            value: [self.value[0] - dv, self.value[1] + dv + row_share * span * legend_rows as f64],
         }
     }
 
@@ -86,5 +88,6 @@ pub fn run_health(analyses: &[&Analysis]) -> Option<[f64; 2]> {
         values.push((0.0, h.alarm_below));
         values.extend(h.alarm_p_above.map(|p| (0.0, p)));
     }
-    PlotFrame::around(values).map(|f| f.with_margins(RUN_HEALTH_LEGEND_ROWS).value)
+    // A plot of the top row, a third of the window's height: a legend row is an eighth of it.
+    PlotFrame::around(values).map(|f| f.with_margins(RUN_HEALTH_LEGEND_ROWS, 0.12).value)
 }

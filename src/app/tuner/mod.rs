@@ -248,14 +248,8 @@ impl Tuner {
     ) -> Self {
         let analysis = crate::live::LiveSession::new(&options.profile, options.stamps).snapshot();
         // What the window names the run after: the recording being written, else the stream.
-        let info = RecordingInfo {
-            path: options.record.clone().unwrap_or_else(|| PathBuf::from("live")),
-            format: crate::recording::Format::Mcap,
-            topics: Vec::new(),
-            start_ns: None,
-            end_ns: None,
-            size_bytes: 0,
-        };
+        let path = options.record.clone().unwrap_or_else(|| PathBuf::from("live"));
+        let info = RecordingInfo::empty(&path, crate::recording::Format::Mcap);
         let profile = options.profile.clone();
         let mut tuner = Self::new(info.path.clone(), info, analysis, profile, profile_path, profile_source);
         tuner.live = Some(super::live::LiveFeed::start(options, description));

@@ -131,14 +131,7 @@ impl Db3Recording {
         compressed_messages: bool,
         mut open_warnings: Vec<Warning>,
     ) -> Result<Self, RecordingError> {
-        let mut info = RecordingInfo {
-            path: path.to_owned(),
-            format,
-            topics: Vec::new(),
-            start_ns: None,
-            end_ns: None,
-            size_bytes: 0,
-        };
+        let mut info = RecordingInfo::empty(path, format);
         let mut opened = Vec::new();
         // Topic name → index into `info.topics`: each file lists every topic again.
         let mut by_name: HashMap<String, usize> = HashMap::new();

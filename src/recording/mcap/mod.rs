@@ -99,14 +99,7 @@ impl McapRecording {
     }
 
     fn open_files(path: &Path, format: Format, paths: Vec<PathBuf>) -> Result<Self, RecordingError> {
-        let mut info = RecordingInfo {
-            path: path.to_owned(),
-            format,
-            topics: Vec::new(),
-            start_ns: None,
-            end_ns: None,
-            size_bytes: 0,
-        };
+        let mut info = RecordingInfo::empty(path, format);
         let mut files = Vec::new();
         let mut schemas = HashMap::new();
         // Topic name → index into `info.topics`: 65 535 channels must not cost a search each.
