@@ -73,6 +73,12 @@ fn fault_level(k: usize) -> f64 {
     0.05 + 0.03 * k as f64
 }
 
+/// T_comp of a run that reached its goal: where its point stands on the scatter (a run that did
+/// not stands at its end, as a cross).
+fn t_comp_reached(summary: &crate::analysis::Summary) -> Option<f64> {
+    summary.t_comp_s.filter(|_| summary.reached_goal)
+}
+
 /// The frames of the experiment's plots, from the points [`chunks`] draws; `None` when no run
 /// has a health.
 pub fn frames(runs: &[RunView<'_>], alarm_below: f64) -> Option<ExperimentFrames> {
@@ -89,11 +95,7 @@ pub fn frames(runs: &[RunView<'_>], alarm_below: f64) -> Option<ExperimentFrames
             health.extend([(*start, fault_level(k)), (*end, fault_level(k))]);
         }
         let summary = a.summary();
-        let at_s = if summary.reached_goal {
-            summary.t_comp_s.unwrap_or(summary.duration_s)
-        } else {
-            summary.duration_s
-        };
+        let at_s = t_comp_reached(&summary).unwrap_or(summary.duration_s);
         scatter.extend(summary.average_health.map(|h| (at_s, h)));
         if !labels.contains(&run.legend()) {
             labels.push(run.legend());
@@ -131,9 +133,9 @@ pub fn chunks(runs: &[RunView<'_>], alarm_below: f64) -> Result<Vec<(String, Chu
 
         let summary = a.summary();
         let scatter = format!("{EXPERIMENT_SCATTER}/run_{k:03}");
-        let (at_s, marker, name) = match (summary.reached_goal, summary.t_comp_s) {
-            (true, Some(t)) => (t, rerun::components::MarkerShape::Circle, run.legend().to_owned()),
-            _ => (
+        let (at_s, marker, name) = match t_comp_reached(&summary) {
+            Some(t) => (t, rerun::components::MarkerShape::Circle, run.legend().to_owned()),
+            None => (
                 summary.duration_s,
                 rerun::components::MarkerShape::Cross,
                 format!("{} (not reached)", run.legend()),
