@@ -181,11 +181,11 @@ pub struct Jonckheere {
     /// J = Σ over pairs of groups i < j (in the given order) of the pairs (x in i, y in j)
     /// with y > x, a tie counting one half.
     pub statistic: f64,
-    /// E[J] under the null hypothesis (the groups are one population): (N² − Σ nᵢ²)/4.
+    /// E\[J\] under the null hypothesis (the groups are one population): (N² − Σ nᵢ²)/4.
     pub mean: f64,
-    /// Var[J] under the null, with the correction for ties (Hollander & Wolfe 2014, §6.2).
+    /// Var\[J\] under the null, with the correction for ties (Hollander & Wolfe 2014, §6.2).
     pub variance: f64,
-    /// (J − E[J]) / √Var[J], without continuity correction.
+    /// (J − E\[J\]) / √Var\[J\], without continuity correction.
     pub z: f64,
     /// One-sided p-value for a *decreasing* trend (values fall from the first group to the
     /// last), from the normal approximation: Φ(z), small when J is small.
@@ -201,7 +201,7 @@ pub struct Jonckheere {
 /// the one-sided normal-approximation p-value Φ((J − E)/√Var). `None` with fewer than two
 /// non-empty groups, a value that is not finite, or a variance of zero (every value tied).
 ///
-/// Var[J] = [N(N−1)(2N+5) − Σ nᵢ(nᵢ−1)(2nᵢ+5) − Σ tₖ(tₖ−1)(2tₖ+5)]/72
+/// Var\[J\] = \[N(N−1)(2N+5) − Σ nᵢ(nᵢ−1)(2nᵢ+5) − Σ tₖ(tₖ−1)(2tₖ+5)]/72
 ///        + [Σ nᵢ(nᵢ−1)(nᵢ−2)]·[Σ tₖ(tₖ−1)(tₖ−2)] / [36 N(N−1)(N−2)]
 ///        + [Σ nᵢ(nᵢ−1)]·[Σ tₖ(tₖ−1)] / [8 N(N−1)],
 /// nᵢ the group sizes, tₖ the sizes of the groups of tied values: the variance of J over every

@@ -13,7 +13,7 @@ pub struct Summary {
     /// Ticks analysed.
     pub ticks: usize,
     /// Ticks before the first defined health: the warm-up, until every heard vital has a P
-    /// ([`health::ends_warm_up`]) and the window is full of such ticks.
+    /// ([`crate::health::ends_warm_up`]) and the window is full of such ticks.
     pub warm_up_ticks: usize,
     /// Ticks after the warm-up whose health is undefined: a window holding a tick where no
     /// vital had a P (every input missing or silent at once).

@@ -3,11 +3,11 @@
 //! walks that never follow a symbolic link.
 //!
 //! - A FIFO named `x.mcap` blocks `open(2)` until a writer comes, which in a batch directory is
-//!   never; a device reads without end. [`open_regular`] opens with `O_NONBLOCK` (which a
+//!   never; a device reads without end. `open_regular` opens with `O_NONBLOCK` (which a
 //!   regular file ignores) and then checks the type of what it opened (`fstat`), so neither can
-//!   hold up a read. SQLite opens `.db3` files itself, so they pass through [`open_regular`]
+//!   hold up a read. SQLite opens `.db3` files itself, so they pass through `open_regular`
 //!   first.
-//! - A `metadata.yaml` names its storage files relative to its own directory. [`inside`]
+//! - A `metadata.yaml` names its storage files relative to its own directory. `inside`
 //!   refuses a name that is absolute or goes through `..`, and one that resolves (through a
 //!   symbolic link) to a file outside the directory: a bag cannot make the tool read a file it
 //!   does not hold. A file listed twice, under any spelling, is read once ([`FileId`]).

@@ -62,8 +62,8 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub floor_jolt: Option<f64>,
     /// Write an experiment into this directory instead: four levels of the scenario's
-    /// degradation × `--trials`, as DIR/<level>/trial_<k>.mcap (each trial its own seed, its
-    /// fault windows beside it as trial_<k>.faults.yaml), and DIR/experiment.csv.
+    /// degradation × `--trials`, as `DIR/<level>/trial_<k>.mcap` (each trial its own seed, its
+    /// fault windows beside it as `trial_<k>.faults.yaml`), and DIR/experiment.csv.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sample_data"])]
     pub experiment: Option<PathBuf>,
     /// Trials per level of an experiment.

@@ -19,7 +19,7 @@
 //!
 //! - [`scenario`]: the conditions and their windows; [`platform`]: the robots; [`world`]: the
 //!   hall, ray casting and the rough floor; [`robot`]: kinematics, controller, wheel odometry;
-//!   [`sensors`]: the messages; [`writer`]: the MCAP file; [`experiment`]: levels × trials and
+//!   [`sensors`]: the messages; [`writer`]: the MCAP file; [`mod@experiment`]: levels × trials and
 //!   the sample data; [`args`]: the `simulate` command's flags.
 //!
 //! Over 600 lines: `simulate` is one pass over the clock that each part (robot, sensors, world,

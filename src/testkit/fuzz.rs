@@ -83,7 +83,7 @@ fn read_and_analyse(path: &Path, sorted: bool) -> Option<recording::RecordingInf
 }
 
 /// `read_mcap`, `read_bag`, `read_db3`: `bytes` as a file `input.<extension>` in `dir`, read
-/// and analysed (see [`read_and_analyse`]); its size must be what the recording says it read.
+/// and analysed (see `read_and_analyse`); its size must be what the recording says it read.
 pub fn container(dir: &Path, bytes: &[u8], extension: &str, sorted: bool) {
     let path = dir.join(format!("input.{extension}"));
     std::fs::write(&path, bytes).expect("write the input");

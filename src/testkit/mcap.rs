@@ -57,7 +57,7 @@ pub fn write<W: Write + Seek>(
     Ok(writer.into_inner())
 }
 
-/// [`write`] to the file `path`.
+/// [`write()`] to the file `path`.
 pub fn write_file(
     path: &Path,
     options: mcap::WriteOptions,
@@ -72,7 +72,7 @@ pub fn write_file(
     out.flush().map_err(io)
 }
 
-/// [`write`] to memory.
+/// [`write()`] to memory.
 pub fn to_bytes(
     options: mcap::WriteOptions,
     encoding: Encoding,

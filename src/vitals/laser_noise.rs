@@ -310,7 +310,7 @@ pub fn range_image_shape(beams: usize) -> (usize, usize) {
 ///
 /// The ranges, in beam order, are laid row by row into an image of [`range_image_shape`], each
 /// valid return r (finite, range_min ≤ r ≤ range_max) as the grey level
-/// g = 255·(r − range_min)/(range_max − range_min). The mask [`MASK`] is applied wherever its
+/// g = 255·(r − range_min)/(range_max − range_min). The mask `MASK` is applied wherever its
 /// 3×3 window lies wholly on valid returns (the interior of the image, as Immerkær's estimator
 /// is: no border is made up), and
 ///

@@ -8,7 +8,7 @@
 //! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
 //! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
 //! footer) is read front to back, and its topics are learnt by a first pass at open. The record
-//! layer under both (summary, records, chunks) is in [`record_layer`], which says why it is
+//! layer under both (summary, records, chunks) is in `record_layer`, which says why it is
 //! not the `mcap` crate's.
 
 mod record_layer;

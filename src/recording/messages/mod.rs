@@ -2,9 +2,9 @@
 //!
 //! This module holds what both encodings share: the decoded types ([`Decoded`], [`Pose2`],
 //! [`Scan`]), the wire structs (one set for both encodings; only the header differs), the
-//! [`Wire`] trait that each encoding implements, and [`decode`], which picks the encoding.
-//! [`cdr`] (OMG CDR, aligned, either byte order) and [`ros1`] (little endian, unaligned) each
-//! implement [`Wire`] and import only from here, never from each other.
+//! `Wire` trait that each encoding implements, and [`decode`], which picks the encoding.
+//! `cdr` (OMG CDR, aligned, either byte order) and `ros1` (little endian, unaligned) each
+//! implement `Wire` and import only from here, never from each other.
 //!
 //! Each type is reduced as it is decoded to what the engine keeps: a planar pose, the IMU's
 //! z acceleration, a scan's geometry and ranges. Decoding is bounds-checked (every length is
