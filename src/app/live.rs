@@ -50,7 +50,7 @@ struct Thread {
 /// command still owes its user the exit code.
 #[derive(Clone, Debug)]
 pub struct Summary {
-    /// [`describe`]'s line.
+    /// `describe`'s line.
     pub line: String,
     /// Whether the monitor ended on an error.
     pub failed: bool,
@@ -149,7 +149,7 @@ impl LiveFeed {
         Some(latest)
     }
 
-    /// The warnings since the last call, at most [`MAX_WARNINGS`] (the newest).
+    /// The warnings since the last call, at most `MAX_WARNINGS` (the newest).
     pub fn warnings(&mut self) -> Vec<String> {
         let mut out: Vec<String> = self.warnings.try_iter().collect();
         let excess = out.len().saturating_sub(MAX_WARNINGS);
