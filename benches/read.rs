@@ -10,7 +10,9 @@
 //! does with the husky profile as shipped (1 Hz, the paper's rate): open, sample, analyse.
 //!
 //! The recording (~69 MB) is simulated once into `$TMPDIR/robot-vitals-bench/patrol_1h.mcap`
-//! and reused from there; delete it to regenerate it.
+//! and reused from there; delete it to regenerate it. `ROBOT_VITALS_BENCH_RECORDING=FILE` reads
+//! another recording instead, such as the patrol rewritten by another writer
+//! (`benches/third_party_writer.py`, issue 25); the groups are then named after that file.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -34,7 +36,12 @@ fn read_to_ticks(path: &Path, profile: &Profile) -> Ticks {
 }
 
 fn bench(c: &mut Criterion) {
-    let path = patrol_hour();
+    let other = std::env::var_os("ROBOT_VITALS_BENCH_RECORDING").map(PathBuf::from);
+    let path = other.clone().unwrap_or_else(patrol_hour);
+    let name = match &other {
+        Some(p) => p.file_stem().map_or("recording".into(), |s| s.to_string_lossy().into_owned()),
+        None => "patrol_1h".to_owned(),
+    };
     let mut profile = Profile::built_in("husky").expect("husky");
     profile.sampling.rate_hz = 10.0;
 
@@ -47,9 +54,9 @@ fn bench(c: &mut Criterion) {
         .sum();
     let ticks = read_to_ticks(&path, &profile);
     assert!(ticks.warnings.is_empty(), "{:?}", ticks.warnings);
-    assert!(ticks.len() > 35_000, "{} ticks", ticks.len());
+    assert!(other.is_some() || ticks.len() > 35_000, "{} ticks", ticks.len());
     eprintln!(
-        "patrol_1h: {:.1} MB, {messages} messages on the mapped topics, {} ticks, {} scans kept",
+        "{name}: {:.1} MB, {messages} messages on the mapped topics, {} ticks, {} scans kept",
         size as f64 * 1e-6,
         ticks.len(),
         ticks.scans.len()
@@ -59,13 +66,13 @@ fn bench(c: &mut Criterion) {
     let mut bytes = c.benchmark_group("read_to_ticks_bytes");
     bytes.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     bytes.throughput(Throughput::Bytes(size));
-    bytes.bench_function("patrol_1h_10hz", |b| b.iter(|| read_to_ticks(&path, &profile)));
+    bytes.bench_function(format!("{name}_10hz"), |b| b.iter(|| read_to_ticks(&path, &profile)));
     bytes.finish();
 
     let mut elements = c.benchmark_group("read_to_ticks_messages");
     elements.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     elements.throughput(Throughput::Elements(messages));
-    elements.bench_function("patrol_1h_10hz", |b| b.iter(|| read_to_ticks(&path, &profile)));
+    elements.bench_function(format!("{name}_10hz"), |b| b.iter(|| read_to_ticks(&path, &profile)));
     elements.finish();
 
     // Every chunk decompressed, nothing decoded: no read of this file can be faster than this.
@@ -73,7 +80,7 @@ fn bench(c: &mut Criterion) {
     let mut limit = c.benchmark_group("decompress_only");
     limit.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     limit.throughput(Throughput::Bytes(size));
-    limit.bench_function("patrol_1h", |b| {
+    limit.bench_function(&name, |b| {
         b.iter(|| {
             let mut recording = recording::open(&path).expect("open the patrol");
             let mut n = 0u64;
@@ -89,7 +96,7 @@ fn bench(c: &mut Criterion) {
     let mut analyze = c.benchmark_group("analyze_1hz");
     analyze.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     analyze.throughput(Throughput::Bytes(size));
-    analyze.bench_function("patrol_1h", |b| {
+    analyze.bench_function(&name, |b| {
         b.iter(|| analyze_file(&path, &husky, &mut |_| {}).expect("analyse the patrol").1.len())
     });
     analyze.finish();
