@@ -35,7 +35,8 @@ const LIMIT: Duration = Duration::from_secs(20);
 /// The memory bound for every row, bytes.
 const MEMORY_BYTES: u64 = 500_000_000;
 
-/// One case at a time: the heap's peak is the whole process's, and the cases are large.
+/// One case at a time: the heap's peak is the whole process's, and the cases are large. Taken
+/// before `run_alone!`, so that the parent holds it while the case's own process runs.
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
@@ -158,8 +159,8 @@ fn analyze(path: &Path) -> Run {
 
 #[test]
 fn forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once() {
-    common::run_alone!(forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once);
     let _one = serial();
+    common::run_alone!(forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once);
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::bag_repeated_chunk_infos(dir.path(), 256 * MIB, 40);
     assert!(std::fs::metadata(&bag).unwrap().len() < 2_000_000, "small on disk");
@@ -173,8 +174,8 @@ fn forty_chunk_infos_for_one_256_mib_chunk_decompress_it_once() {
 
 #[test]
 fn bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning() {
-    common::run_alone!(bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning);
     let _one = serial();
+    common::run_alone!(bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning);
     let dir = tempfile::tempdir().unwrap();
     // Three chunks of 200 MiB of wanted messages, each overlapping the next in time: merged in
     // order, they would all be held at once.
@@ -188,8 +189,8 @@ fn bag_chunks_overlapping_in_time_past_the_budget_are_skipped_with_a_warning() {
 
 #[test]
 fn sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores() {
-    common::run_alone!(sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores);
     let _one = serial();
+    common::run_alone!(sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores);
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_large_chunks(dir.path(), 16, 256 * MIB);
     assert!(std::fs::metadata(&path).unwrap().len() < 200_000, "small on disk");
@@ -205,8 +206,8 @@ fn sixteen_chunks_of_256_mib_are_held_within_the_budget_whatever_the_cores() {
 
 #[test]
 fn one_chunk_listed_twenty_thousand_times_is_decompressed_once() {
-    common::run_alone!(one_chunk_listed_twenty_thousand_times_is_decompressed_once);
     let _one = serial();
+    common::run_alone!(one_chunk_listed_twenty_thousand_times_is_decompressed_once);
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_repeated_chunk(dir.path(), 10 * MIB, 20_000);
     let r = analyze(&path);
@@ -217,8 +218,8 @@ fn one_chunk_listed_twenty_thousand_times_is_decompressed_once() {
 
 #[test]
 fn topics_are_merged_by_hash_map_and_refused_past_the_bound() {
-    common::run_alone!(topics_are_merged_by_hash_map_and_refused_past_the_bound);
     let _one = serial();
+    common::run_alone!(topics_are_merged_by_hash_map_and_refused_past_the_bound);
     let dir = tempfile::tempdir().unwrap();
     let max = robot_vitals::recording::budget::MAX_TOPICS;
     let r = analyze(&cases::mcap_many_channels(dir.path(), u16::MAX));
@@ -241,8 +242,8 @@ fn topics_are_merged_by_hash_map_and_refused_past_the_bound() {
 
 #[test]
 fn a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard() {
-    common::run_alone!(a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard);
     let _one = serial();
+    common::run_alone!(a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard);
     let dir = tempfile::tempdir().unwrap();
     let manifest = cases::manifest(dir.path(), 100_000);
     let out = dir.path().join("results");
@@ -263,8 +264,8 @@ fn a_manifest_of_100000_lines_is_listed_in_linear_time_on_every_shard() {
 
 #[test]
 fn links_to_dot_and_fifos_neither_loop_nor_block_a_walk() {
-    common::run_alone!(links_to_dot_and_fifos_neither_loop_nor_block_a_walk);
     let _one = serial();
+    common::run_alone!(links_to_dot_and_fifos_neither_loop_nor_block_a_walk);
     let dir = tempfile::tempdir().unwrap();
     let exp = cases::symlink_loops(dir.path());
     let fifo = cases::fifo(&exp.join("x.mcap"));
@@ -283,8 +284,8 @@ fn links_to_dot_and_fifos_neither_loop_nor_block_a_walk() {
 
 #[test]
 fn metadata_yaml_may_name_only_files_inside_its_directory() {
-    common::run_alone!(metadata_yaml_may_name_only_files_inside_its_directory);
     let _one = serial();
+    common::run_alone!(metadata_yaml_may_name_only_files_inside_its_directory);
     let dir = tempfile::tempdir().unwrap();
     let outside = cases::mcap_named(dir.path(), "x.mcap", cases::ODOM);
     std::fs::create_dir(dir.path().join("deep")).unwrap();
@@ -299,8 +300,8 @@ fn metadata_yaml_may_name_only_files_inside_its_directory() {
 
 #[test]
 fn a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind() {
-    common::run_alone!(a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind);
     let _one = serial();
+    common::run_alone!(a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind);
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::db3_zstd_listed(dir.path(), 40);
     let tmp = dir.path().join("tmp");
@@ -333,8 +334,8 @@ fn a_db3_zstd_listed_forty_times_is_copied_once_and_leaves_no_copy_behind() {
 
 #[test]
 fn batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once() {
-    common::run_alone!(batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once);
     let _one = serial();
+    common::run_alone!(batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once);
     let dir = tempfile::tempdir().unwrap();
     let results = cases::huge_partition(dir.path());
     let r = run(&[os("batch"), os("reduce"), results.as_os_str()], &[]);
@@ -343,8 +344,8 @@ fn batch_reduce_of_a_partition_claiming_4e9_shards_is_refused_at_once() {
 
 #[test]
 fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
-    common::run_alone!(log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused);
     let _one = serial();
+    common::run_alone!(log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused);
     let dir = tempfile::tempdir().unwrap();
     // 20 s of data, 20 ticks: the tick after the last would pass u64::MAX, and ends the grid.
     let r = analyze(&cases::mcap_times_near_max(dir.path()));
@@ -362,7 +363,6 @@ fn log_times_near_u64_max_give_their_grid_and_a_rate_of_1e_300_is_refused() {
 
 #[test]
 fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator() {
-    common::run_alone!(scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator);
     // The bounds are the release binary's; unoptimised, 30 million beams take longer
     // than 20 s to decode alone.
     if cfg!(debug_assertions) {
@@ -370,6 +370,7 @@ fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estima
         return;
     }
     let _one = serial();
+    common::run_alone!(scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estimator);
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_huge_scans(dir.path(), 10_000_000);
     // The range image (the default), then the Cartesian image at the largest side a profile
@@ -383,8 +384,8 @@ fn scans_of_ten_million_beams_analyse_within_the_bounds_with_either_laser_estima
 
 #[test]
 fn an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept() {
-    common::run_alone!(an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept);
     let _one = serial();
+    common::run_alone!(an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept);
     let dir = tempfile::tempdir().unwrap();
     let bag = cases::rosbag2_listing(dir.path(), "bag", "bag_0.mcap");
     let inside = bag.join("bag_0.mcap");
@@ -396,8 +397,8 @@ fn an_export_into_the_bag_it_copies_is_refused_and_the_bag_kept() {
 
 #[test]
 fn written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines() {
-    common::run_alone!(written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines);
     let _one = serial();
+    common::run_alone!(written_profiles_load_back_for_a_topic_with_del_and_a_file_name_with_newlines);
     let dir = tempfile::tempdir().unwrap();
     let path = cases::mcap_named(dir.path(), "drive\nrobot:\n  name: injected\n.mcap", "/odom\x7f");
     let out = dir.path().join("written.yaml");
