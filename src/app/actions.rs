@@ -58,11 +58,9 @@ impl Tuner {
             Action::SaveAs(path) => self.save_as(&path)?,
             Action::Revert => {
                 self.revert(viewer)?;
-                self.history.seal();
             }
             Action::FitNominal => {
                 self.fit_as_nominal(viewer)?;
-                self.history.seal();
             }
             Action::Seek(start_s) => self.seek_task(viewer, start_s),
             Action::Select(index) => self.select(index, viewer)?,

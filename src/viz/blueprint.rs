@@ -148,13 +148,16 @@ pub const EXPERIMENT_SCATTER: &str = "experiment/average_health";
 pub const EXPERIMENT_FAULTS: &str = "experiment/faults";
 
 impl Layout {
-    /// The layout for one analysis.
+    /// The layout for one analysis, its health plot framed on it.
     pub fn of(analysis: &Analysis) -> Self {
-        Self::of_runs(std::slice::from_ref(analysis), false)
+        let mut layout = Self::of_runs(std::slice::from_ref(analysis), false);
+        layout.frames.run_health = super::frames::run_health(analysis);
+        layout
     }
 
     /// The layout for several runs: a vital collapses when no run observes it (its reason is the
-    /// first run's), and the world frames every run's path.
+    /// first run's), and the world frames every run's path. No plot is framed: the caller knows
+    /// which run is shown.
     pub fn of_runs<'a>(runs: impl IntoIterator<Item = &'a Analysis> + Clone, experiment: bool) -> Self {
         let unobserved = registry()
             .iter()
@@ -172,10 +175,8 @@ impl Layout {
                 Some((v.id().to_owned(), why?))
             })
             .collect();
-        let all: Vec<&Analysis> = runs.clone().into_iter().collect();
-        let world = all.iter().copied().filter_map(world_bounds).reduce(Bounds::union);
-        let frames = Frames { run_health: super::frames::run_health(&all), experiment: None };
-        Layout { unobserved, world, experiment, frames }
+        let world = runs.into_iter().filter_map(world_bounds).reduce(Bounds::union);
+        Layout { unobserved, world, experiment, frames: Frames::default() }
     }
 
     fn is_unobserved(&self, id: &str) -> bool {
@@ -268,6 +269,14 @@ impl Layout {
         &self,
         activation: BlueprintActivation,
     ) -> Result<(Vec<LogMsg>, BlueprintActivationCommand), VizError> {
+        self.made(activation).map(|(messages, command, _)| (messages, command))
+    }
+
+    /// [`Layout::blueprint_messages`], with where they put the views they frame.
+    fn made(
+        &self,
+        activation: BlueprintActivation,
+    ) -> Result<(Vec<LogMsg>, BlueprintActivationCommand, Sent), VizError> {
         let stream = |e: &dyn std::fmt::Display| VizError::Stream(e.to_string());
         let blueprint = self.build();
         let (capture, storage) = RecordingStreamBuilder::new(APP_ID).memory().map_err(|e| stream(&e))?;
@@ -284,27 +293,21 @@ impl Layout {
         messages.retain(|m| {
             m.store_id() == &command.blueprint_id && !matches!(m, LogMsg::BlueprintActivationCommand(_))
         });
+        let sent = self.sent(&messages, &command);
         if let Some(bounds) = self.world {
             let id = world_view_path(&messages)
                 .ok_or_else(|| VizError::Stream("the SDK's blueprint has no 2-D view to frame".into()))?;
-            let (extra, extra_storage) = RecordingStreamBuilder::new(APP_ID)
-                .recording_id(command.blueprint_id.recording_id().clone())
-                .blueprint()
-                .memory()
-                .map_err(|e| stream(&e))?;
-            extra.set_time_sequence("blueprint", 0);
             let range = rerun::datatypes::Range2D {
                 x_range: rerun::datatypes::Range1D([bounds.x_m[0], bounds.x_m[1]]),
                 y_range: rerun::datatypes::Range1D([bounds.y_m[0], bounds.y_m[1]]),
             };
-            extra.log(format!("{id}/VisualBounds2D"), &VisualBounds2D::new(range)).map_err(|e| stream(&e))?;
-            extra.flush_blocking().map_err(|e| stream(&e))?;
-            messages.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
+            let bounds = VisualBounds2D::new(range);
+            messages
+                .extend(blueprint_properties(&sent, |rec| rec.log(format!("{id}/VisualBounds2D"), &bounds))?);
         }
-        let sent = self.sent(&messages, &command);
         messages.extend(reframe_messages(&sent, &self.frames)?);
         messages.extend(hidden_legends(&sent, &messages)?);
-        Ok((messages, command))
+        Ok((messages, command, sent))
     }
 
     /// Where `messages` (this layout's blueprint) put the views [`reframe_messages`] frames.
@@ -326,9 +329,8 @@ impl Layout {
     /// Sends the layout to `rec`, active and as the default; where it went, for
     /// [`reframe_messages`].
     pub fn send(&self, rec: &RecordingStream) -> Result<Sent, VizError> {
-        let (messages, command) =
-            self.blueprint_messages(BlueprintActivation { make_active: true, make_default: true })?;
-        let sent = self.sent(&messages, &command);
+        let (messages, command, sent) =
+            self.made(BlueprintActivation { make_active: true, make_default: true })?;
         rec.send_blueprint(messages, command);
         Ok(sent)
     }

@@ -74,20 +74,17 @@ pub struct Frames {
 /// the two alarm levels, the adverse events' markers.
 const RUN_HEALTH_LEGEND_ROWS: usize = 6;
 
-/// The value span of the health plot of `analyses` (every run's, for one layout): every health and
-/// P(suffering), the alarm level and the P(suffering) alarm level where set; `None` without a
-/// health.
-pub fn run_health(analyses: &[&Analysis]) -> Option<[f64; 2]> {
-    let mut values = Vec::new();
-    for a in analyses {
-        let h = &a.profile().health;
-        values.extend(a.health().iter().chain(a.p_suffering()).flatten().map(|v| (0.0, *v)));
-        if values.is_empty() {
-            continue;
-        }
-        values.push((0.0, h.alarm_below));
-        values.extend(h.alarm_p_above.map(|p| (0.0, p)));
+/// The value span of the health plot of `analysis`: every health and P(suffering), the alarm
+/// level and the P(suffering) alarm level where set; `None` without either series.
+pub fn run_health(analysis: &Analysis) -> Option<[f64; 2]> {
+    let h = &analysis.profile().health;
+    let mut values: Vec<(f64, f64)> =
+        analysis.health().iter().chain(analysis.p_suffering()).flatten().map(|v| (0.0, *v)).collect();
+    if values.is_empty() {
+        return None;
     }
+    values.push((0.0, h.alarm_below));
+    values.extend(h.alarm_p_above.map(|p| (0.0, p)));
     // A plot of the top row, a third of the window's height: a legend row is an eighth of it.
     PlotFrame::around(values).map(|f| f.with_margins(RUN_HEALTH_LEGEND_ROWS, 0.12).value)
 }

@@ -133,8 +133,9 @@ pub fn show(ui: &mut egui::Ui, tuner: &mut Tuner, state: &mut PanelState) -> Vec
         section(ui, "health", "Health".into(), |ui| health_section(ui, tuner, &mut actions));
         // Once a frame for every vital: it reads every scan of the analysis for its beam count.
         let unreachable = crate::ceiling::for_analysis(tuner.analysis());
+        // A vital's section collapses by its own header, closed where the vital is unobserved.
         for (i, v) in registry().iter().enumerate() {
-            section(ui, v.id(), v.name().into(), |ui| {
+            ui.push_id(("section", v.id()), |ui| {
                 vital::vital_section(ui, tuner, i, *v, &unreachable, &mut actions)
             });
         }

@@ -68,7 +68,7 @@ impl Tuner {
     /// What the framed plots must hold now: the shown run's health plot, and the experiment's.
     pub fn frames(&self) -> viz::frames::Frames {
         viz::frames::Frames {
-            run_health: viz::frames::run_health(&[self.analysis()]),
+            run_health: viz::frames::run_health(self.analysis()),
             experiment: self.experiment_frames(),
         }
     }
@@ -78,11 +78,21 @@ impl Tuner {
     /// band after an edit that brought it together).
     pub(super) fn reframe(&mut self, viewer: &mut dyn ViewerSink) {
         let now = self.frames();
-        let stale = self.framed.is_none_or(|old| !still_holds(&old, &now));
-        if stale {
+        if !still_holds(&self.framed, &now) {
             viewer.reframe(&now);
-            self.framed = Some(now);
+            self.framed = now;
         }
+    }
+
+    /// Sends the run shown anew: every entity of a run dropped, the whole run sent, the plots
+    /// framed on it. After another run is picked or the recording read again.
+    pub(super) fn resend_run(&mut self, viewer: &mut dyn ViewerSink) -> Result<(), VizError> {
+        self.sent.clear();
+        viewer.drop_entities(&RUN_ROOTS.map(str::to_owned));
+        let chunks = self.full_update()?;
+        viewer.replace(chunks);
+        self.reframe(viewer);
+        Ok(())
     }
 
     pub(super) fn grace_s(&self) -> f64 {
@@ -99,10 +109,7 @@ impl Tuner {
         self.recording_path = self.runs.runs[index].file.clone();
         self.info = self.runs.infos[index].clone();
         self.baseline = self.runs.runs[index].analysis.summary();
-        self.sent.clear();
-        viewer.drop_entities(&RUN_ROOTS.map(str::to_owned));
-        let chunks = self.full_update()?;
-        viewer.replace(chunks);
+        self.resend_run(viewer)?;
         self.status = format!("showing {}", self.info.name());
         Ok(())
     }
@@ -132,6 +139,8 @@ impl Tuner {
         self.profile = fitted.profile;
         self.profile.robot.name = name;
         let applied = self.apply(viewer)?;
+        // A step of its own: the next edit does not join it.
+        self.history.seal();
         match &mut self.experiment {
             Some(state) => {
                 state.fit_report = report;

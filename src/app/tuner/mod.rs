@@ -100,9 +100,9 @@ pub struct Tuner {
     suggested: Option<(PathBuf, Vec<crate::mapping::Choice>)>,
     /// Every edit of the session, for undo and redo (`super::actions`) and the saved header.
     pub(super) history: EditHistory,
-    /// The frames the experiment's plots were last given, so that an edit reframes them only
-    /// when they change.
-    framed: Option<viz::frames::Frames>,
+    /// The frames the plots were last given, so that an edit reframes them only when what they
+    /// must hold moved.
+    framed: viz::frames::Frames,
     /// With `tune --live`, the stream the one run grows from.
     #[cfg(feature = "live")]
     live: Option<super::live::LiveFeed>,
@@ -213,7 +213,7 @@ impl Tuner {
         profile_source: String,
     ) -> Self {
         let first = &runs.runs[0];
-        Self {
+        let mut tuner = Self {
             recording_path: first.file.clone(),
             info: runs.infos[0].clone(),
             baseline: first.analysis.summary(),
@@ -230,10 +230,12 @@ impl Tuner {
             sent: HashMap::new(),
             resample: None,
             suggested: None,
-            framed: None,
+            framed: viz::frames::Frames::default(),
             #[cfg(feature = "live")]
             live: None,
-        }
+        };
+        tuner.framed = tuner.frames();
+        tuner
     }
 
     /// A session on a live stream (`tune --live`): the monitor runs on `options` on a thread of
@@ -311,11 +313,10 @@ impl Tuner {
 
     /// Where the layout starts: the run's rows, and the experiment tab with several runs, its
     /// plots framed on every run.
-    pub fn layout(&mut self) -> viz::blueprint::Layout {
+    pub fn layout(&self) -> viz::blueprint::Layout {
         let mut layout =
             viz::blueprint::Layout::of_runs(self.runs.runs.iter().map(|r| &r.analysis), self.is_experiment());
-        layout.frames = self.frames();
-        self.framed = Some(layout.frames);
+        layout.frames = self.framed;
         // Live, the path grows past any frame drawn now: the viewer frames it as it goes.
         if self.is_live() { viz::blueprint::Layout { world: None, ..layout } } else { layout }
     }
@@ -428,7 +429,11 @@ impl Tuner {
             }
         }
         viewer.replace(out);
-        self.reframe(viewer);
+        // The frames hold the health, P(suffering), the alarm levels and T_comp: nothing else
+        // moves them.
+        if all_changes.iter().any(|c| c.health || c.events || c.end) {
+            self.reframe(viewer);
+        }
         Ok(Applied::Updated)
     }
 
@@ -471,12 +476,14 @@ impl Tuner {
     }
 
     /// Throws away the edits: back to the profile as in its file.
-    /// Undoable, as an edit is.
+    /// Undoable, as an edit is: a step of its own.
     pub fn revert(&mut self, viewer: &mut dyn ViewerSink) -> Result<Applied, VizError> {
         self.history.seal();
         self.profile = self.file_profile.clone();
         self.status = "reverted to the file".into();
-        self.apply(viewer)
+        let applied = self.apply(viewer);
+        self.history.seal();
+        applied
     }
 
     /// Puts one vital's parameters (or, for `"health"`, the health settings) back to the paper's.

@@ -10,7 +10,7 @@ use std::sync::mpsc;
 
 #[cfg(feature = "live")]
 use super::WAITING;
-use super::{Applied, RUN_ROOTS, Tuner, ViewerSink};
+use super::{Applied, Tuner, ViewerSink};
 use crate::analysis::{Analysis, analyze_file_or_empty};
 use crate::evaluate::Run;
 use crate::experiment::Experiment;
@@ -148,11 +148,7 @@ impl Tuner {
                     state.figures = self.runs.figures(state.grace_s);
                     state.moved = vec![0.0; self.runs.runs.len()];
                 }
-                self.sent.clear();
-                viewer.drop_entities(&RUN_ROOTS.map(str::to_owned));
-                let chunks = self.full_update()?;
-                viewer.replace(chunks);
-                self.reframe(viewer);
+                self.resend_run(viewer)?;
                 self.status = format!("re-read at {} Hz", self.profile.sampling.rate_hz);
             }
             Err(e) => {
