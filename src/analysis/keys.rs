@@ -5,7 +5,7 @@
 use crate::health::Combine;
 use crate::profile::Profile;
 use crate::settings::{AlarmSettings, HealthSettings};
-use crate::vitals::{Stage, Vital};
+use crate::vitals::{Stage, Vital, registry};
 
 /// What one stage of one vital reads: the tick spacing, the stage's parameters (in the order of
 /// its `ParamSpec` table) and the robot constants ([`crate::vitals::Global`]) it takes.
@@ -41,18 +41,15 @@ pub(super) struct CombineKey {
 }
 
 impl CombineKey {
-    /// `taking_part[i]`: whether vital `i` is enabled and observed.
-    pub(super) fn of(
-        profile: &Profile,
-        vitals: &[&'static dyn Vital],
-        taking_part: impl Fn(usize) -> bool,
-    ) -> Self {
+    /// The key under `profile`; `taking_part(id, i)`: whether vital `id` (registry index `i`)
+    /// takes part (enabled and observed).
+    pub(super) fn of(profile: &Profile, taking_part: impl Fn(&str, usize) -> bool) -> Self {
         Self {
             combine: profile.health.combine,
-            members: vitals
+            members: registry()
                 .iter()
                 .enumerate()
-                .map(|(i, v)| (taking_part(i), profile.weight(v.id())))
+                .map(|(i, v)| (taking_part(v.id(), i), profile.weight(v.id())))
                 .collect(),
         }
     }

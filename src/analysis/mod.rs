@@ -145,6 +145,16 @@ fn observability(vital: &dyn Vital, ticks: &Ticks) -> Observability {
 impl Analysis {
     /// Analyses `ticks` under `profile`.
     pub fn new(ticks: Arc<Ticks>, profile: &Profile) -> Self {
+        Self::ending(ticks, profile, false)
+    }
+
+    /// Analyses `ticks` under `profile` open-ended, as [`Analysis::with_open_end`] would make
+    /// it, without first analysing it cut at T_comp.
+    pub fn new_open_ended(ticks: Arc<Ticks>, profile: &Profile) -> Self {
+        Self::ending(ticks, profile, true)
+    }
+
+    fn ending(ticks: Arc<Ticks>, profile: &Profile, open_end: bool) -> Self {
         let observability = registry().iter().map(|v| observability(*v, &ticks)).collect();
         let mut analysis = Self {
             ticks,
@@ -163,7 +173,7 @@ impl Analysis {
             mean_sum: WindowSum::new(profile.health.window),
             end_key: None,
             end: End { ticks: 0, reached: false, t_comp_s: None, aborted_s: None },
-            open_end: false,
+            open_end,
             end_search: EndSearch::default(),
             events_key: None,
             alarm_state: AlarmState::new(0),
@@ -222,9 +232,7 @@ impl Analysis {
         }
 
         // P(suffering): the enabled, observed vitals with their weights.
-        let combine_key = CombineKey::of(profile, registry(), |i| {
-            profile.enabled(registry()[i].id()) && self.observability[i] == Observability::Observed
-        });
+        let combine_key = CombineKey::of(profile, |id, i| takes_part(profile, &self.observability, id, i));
         let vitals_changed = changes.vitals.iter().any(Option::is_some);
         let members = members(&self.vitals, &self.observability, profile);
         if vitals_changed || self.combine_key.as_ref() != Some(&combine_key) {
@@ -306,7 +314,7 @@ impl Analysis {
         let profile = self.profile.clone();
         if n < from {
             // Not an append: start again (the contract says this does not happen).
-            let fresh = Analysis::new(self.ticks.clone(), &profile).with_open_end(self.open_end);
+            let fresh = Analysis::ending(self.ticks.clone(), &profile, self.open_end);
             *self = fresh;
             return Changes {
                 vitals: vec![Some(Stage::Signal); registry().len()],
@@ -358,11 +366,11 @@ impl Analysis {
         let new_n = end.ticks;
         let members = cut_at(&members, new_n);
         let old_events = self.events.len();
-        let on: Vec<(&str, &[Option<f64>])> = members.iter().map(|(id, _, p)| (*id, *p)).collect();
         if new_n < old_n || self.alarms.len() != old_n {
             (self.alarms, self.alarm_state, self.events) =
                 alarms_and_events(h, dt, new_n, &self.health, &self.window_mean_p, &members);
         } else if new_n > old_n {
+            let on: Vec<(&str, &[Option<f64>])> = members.iter().map(|(id, _, p)| (*id, *p)).collect();
             self.alarms.extend(alarm::extend(
                 &mut self.alarm_state,
                 h,
@@ -575,9 +583,14 @@ fn members<'a>(
     registry()
         .iter()
         .enumerate()
-        .filter(|(i, v)| profile.enabled(v.id()) && observability[*i] == Observability::Observed)
+        .filter(|(i, v)| takes_part(profile, observability, v.id(), *i))
         .map(|(i, v)| (v.id(), profile.weight(v.id()), vitals[i].series.p.as_slice()))
         .collect()
+}
+
+/// Whether vital `id` (registry index `i`) takes part in the health: enabled and observed.
+fn takes_part(profile: &Profile, observability: &[Observability], id: &str, i: usize) -> bool {
+    profile.enabled(id) && observability[i] == Observability::Observed
 }
 
 /// `members` with their P series cut to the first `n` ticks.

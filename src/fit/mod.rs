@@ -245,9 +245,6 @@ pub enum FitError {
     /// An option out of range.
     #[error("fit: {0}")]
     Options(String),
-    /// A fault-window file could not be read, or is not a list of windows.
-    #[error(transparent)]
-    Faults(#[from] crate::faults::FaultsError),
 }
 
 /// A run known to be degraded: wholly, or within time windows.

@@ -246,7 +246,7 @@ impl LiveSession {
     pub fn new(profile: &Profile, stamps: Stamps) -> Self {
         let sampler = LiveSampler::new(profile);
         let topics = sampler.topics().map(|(t, _)| t.to_owned()).collect();
-        let analysis = Analysis::new(Arc::new(sampler.empty_ticks()), profile).with_open_end(true);
+        let analysis = Analysis::new_open_ended(Arc::new(sampler.empty_ticks()), profile);
         Self {
             sampler,
             analysis,
@@ -288,11 +288,6 @@ impl LiveSession {
         self
     }
 
-    /// The ticks this session keeps at least, once it has that many ([`LiveSession::with_history`]).
-    pub fn history_ticks(&self) -> usize {
-        self.history_ticks
-    }
-
     /// How many ticks came before the analysis's tick 0: let go by the history's bound.
     pub fn dropped_ticks(&self) -> u64 {
         self.dropped_ticks
@@ -317,7 +312,7 @@ impl LiveSession {
         let imu_from = ticks.time_ns(first).saturating_sub((imu_window_s * 1e9) as u64);
         let (kept, dropped_scans) = ticks.keep_from(first, imu_from);
         self.sampler.rebase(kept.start_ns, dropped_scans);
-        self.analysis = Analysis::new(Arc::new(kept), &profile).with_open_end(true);
+        self.analysis = Analysis::new_open_ended(Arc::new(kept), &profile);
         self.dropped_ticks += first as u64;
     }
 
