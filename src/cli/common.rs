@@ -23,13 +23,22 @@ pub fn fraction_on(bar: &indicatif::ProgressBar) -> impl FnMut(f64) + '_ {
 /// Loads a profile, naming where it came from, with the `--topic` overrides applied (each
 /// topic checked against the recordings of `files`: it must be in one of them).
 pub fn load_profile(spec: &str, topics: &[TopicOverride], files: &[PathBuf]) -> Result<(Profile, String)> {
-    let (mut profile, path) = Profile::load(spec)?;
+    let (mut profile, path) = load_file_profile(spec)?;
     let source = path.map(|p| p.display().to_string()).unwrap_or_else(|| format!("built-in {spec}"));
-    if let Some(w) = crate::ceiling::unset_laser_estimator(&profile) {
-        eprintln!("warning: {source}: {w}");
-    }
     let with = apply_topics(&mut profile, topics, files)?;
     Ok((profile, source + &with))
+}
+
+/// Loads a profile as its file (or the built-in) holds it, with its file's path, warning of a
+/// laser estimator left unset in a profile written before the range image was the default:
+/// what every command loads, `tune` too (which keeps the file's profile for Revert).
+pub(super) fn load_file_profile(spec: &str) -> Result<(Profile, Option<PathBuf>)> {
+    let (profile, path) = Profile::load(spec)?;
+    if let Some(w) = crate::ceiling::unset_laser_estimator(&profile) {
+        let source = path.as_ref().map_or_else(|| format!("built-in {spec}"), |p| p.display().to_string());
+        eprintln!("warning: {source}: {w}");
+    }
+    Ok((profile, path))
 }
 
 /// Applies the `--topic` overrides to `profile` after checking them against the recordings of

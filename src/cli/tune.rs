@@ -14,7 +14,7 @@ pub(super) fn tune(args: TuneArgs, topics: &[TopicOverride]) -> Result<()> {
     }
     let (inputs, spec) = (&args.recordings, args.profile.as_str());
     let files = crate::batch::collect_recordings(inputs)?;
-    let (file_profile, path) = Profile::load(spec)?;
+    let (file_profile, path) = load_file_profile(spec)?;
     let mut profile = file_profile.clone();
     apply_topics(&mut profile, topics, &files)?;
     let mut tuner = if let ([input], [one]) = (inputs.as_slice(), files.as_slice())
@@ -46,7 +46,7 @@ pub(super) fn tune_live(args: &TuneArgs, topics: &[TopicOverride]) -> Result<()>
     if let Some(record) = args.link.record.as_deref() {
         args.link.check_outputs(&args.profile, &[record])?;
     }
-    let (file_profile, path) = Profile::load(&args.profile)?;
+    let (file_profile, path) = load_file_profile(&args.profile)?;
     let mut profile = file_profile.clone();
     apply_topics(&mut profile, topics, &[])?;
     let options = args.link.options(profile, None, None);
