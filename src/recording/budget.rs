@@ -14,7 +14,9 @@
 //! | ticks of the grid | [`crate::sampling::MAX_TICKS`] | the grid stops there with a warning |
 //!
 //! What a read holds is therefore about [`HELD_CHUNK_BYTES`] of decompressed chunks, plus the
-//! compressed bytes of the chunks being decompressed, plus what the analysis keeps per tick.
+//! compressed bytes of the chunks being decompressed, plus what the analysis keeps per tick. The
+//! MCAP reader also keeps up to 64 MiB of chunk buffers for reuse (none over 16 MiB), which
+//! a chunk in use may hold more capacity of than it needs.
 //!
 //! A `.db3.zstd` must be decompressed to a file, since SQLite reads pages at random. The copy
 //! is named in `TMPDIR` only while it is written and opened; then its name is removed

@@ -504,15 +504,41 @@ pub(super) fn decompress_chunk<'a>(
     if cut {
         return Ok(records);
     }
+    check_whole(header, &records)?;
+    Ok(records)
+}
+
+/// A compressed chunk's records decompressed into `out` (its capacity reused from chunk to
+/// chunk) and checked as [`decompress_chunk`] checks a chunk that is not cut; `data` is the
+/// chunk's compressed bytes, its compression named. See [`bounded::decompress_whole_into`].
+pub(super) fn decompress_chunk_into(
+    header: &mcap::records::ChunkHeader,
+    data: &[u8],
+    out: &mut Vec<u8>,
+) -> Result<(), McapDamage> {
+    let codec = match header.compression.as_str() {
+        "zstd" => Codec::Zstd,
+        "lz4" => Codec::Lz4,
+        other => return Err(McapDamage::UnknownCompression(other.to_owned())),
+    };
+    if let Some(cause) = bounded::decompress_whole_into(codec, data, header.uncompressed_size, out) {
+        return Err(McapDamage::Decompress { codec: codec.name(), cause });
+    }
+    check_whole(header, out)
+}
+
+/// A whole chunk's records against its header: the size it claims, and its CRC.
+fn check_whole(header: &mcap::records::ChunkHeader, records: &[u8]) -> Result<(), McapDamage> {
+    let size = header.uncompressed_size;
     if records.len() as u64 != size {
         return Err(McapDamage::SizeMismatch { got: records.len(), size });
     }
     // A CRC of 0 is none (the specification's): nothing to compute it for.
     if header.uncompressed_crc != 0 {
-        let computed = crc32fast::hash(&records);
+        let computed = crc32fast::hash(records);
         if computed != header.uncompressed_crc {
             return Err(McapDamage::Crc { stored: header.uncompressed_crc, computed });
         }
     }
-    Ok(records)
+    Ok(())
 }
