@@ -538,3 +538,55 @@ fn inspect_and_analyze_through_the_binary_on_every_variant() {
         assert!(!out.contains("unobserved"), "analyze {name}:\n{out}");
     }
 }
+
+/// Chunks that overlap in time (a writer that wrote one topic's messages, then another's) are
+/// merged across the reader's batches: the messages come out in log-time order, each once, on
+/// one thread or many, compressed or not.
+#[test]
+fn mcap_chunks_overlapping_in_time_are_delivered_in_log_time_order() {
+    let dir = tempfile::tempdir().unwrap();
+    // Topic /a at even milliseconds, then all of /b at odd ones: every chunk of /b overlaps
+    // chunks of /a, and with 1 KiB chunks there are far more chunks than a batch holds.
+    let n = 600u64;
+    let message = |topic: &str, t_ms: u64| Message {
+        topic: topic.into(),
+        type_name: "std_msgs/msg/String".into(),
+        t_ns: 1_000_000_000 + t_ms * 1_000_000,
+        data: format!("{topic} {t_ms:>6} {}", "x".repeat(t_ms as usize % 40)).into_bytes(),
+    };
+    let mut messages: Vec<Message> = (0..n).map(|i| message("/a", 2 * i)).collect();
+    messages.extend((0..n).map(|i| message("/b", 2 * i + 1)));
+    for compression in [Some(mcap::Compression::Zstd), Some(mcap::Compression::Lz4), None] {
+        let path = dir.path().join(format!("overlap_{compression:?}.mcap"));
+        let options = mcap::WriteOptions::new().compression(compression).chunk_size(Some(1024));
+        testkit::mcap::write_file(
+            &path,
+            options,
+            Encoding::Cdr,
+            Schema::Placeholder("string data"),
+            &messages,
+        )
+        .unwrap();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let (read, outcome) = pool.install(|| {
+                let mut recording = recording::open(&path).unwrap();
+                let mut read: Vec<(String, u64, Vec<u8>)> = Vec::new();
+                let outcome = recording
+                    .read(&["/a", "/b"], &mut |m| {
+                        read.push((m.topic.name.clone(), m.log_time_ns, m.data.to_vec()))
+                    })
+                    .unwrap();
+                (read, outcome)
+            });
+            let what = format!("{compression:?} on {threads} thread(s)");
+            assert!(outcome.warnings.is_empty(), "{what}: {:?}", outcome.warnings);
+            assert_eq!(outcome.messages, 2 * n, "{what}");
+            let mut want: Vec<(String, u64, Vec<u8>)> =
+                messages.iter().map(|m| (m.topic.clone(), m.t_ns, m.data.clone())).collect();
+            want.sort_by_key(|m| m.1);
+            assert_eq!(read.len(), want.len(), "{what}");
+            assert!(read == want, "{what}: not the messages in log-time order");
+        }
+    }
+}

@@ -3,7 +3,10 @@
 //! An indexed file (one with a summary and chunk indexes, as `ros2 bag record` writes) is read
 //! through its chunk index: chunks holding none of the wanted channels are skipped without being
 //! read, the rest are decompressed in parallel batches and their messages delivered in log-time
-//! order. The index is checked at open: each chunk is listed once (an entry repeating an offset
+//! order. What can run on the pool does (each chunk read, decompressed in one call, CRC-checked,
+//! its message records found and sorted), so that the delivering thread only merges the chunks'
+//! sorted messages and hands them on; chunk buffers are reused from chunk to chunk
+//! ([`ChunkBuffers`]). The index is checked at open: each chunk is listed once (an entry repeating an offset
 //! is dropped), inside the file, and overlapping no other; a batch holds no more decompressed
 //! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
 //! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
@@ -13,8 +16,7 @@
 
 mod record_layer;
 
-use std::borrow::Cow;
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
@@ -22,7 +24,8 @@ use mcap::records::{ChunkIndex, Record};
 use rayon::prelude::*;
 
 use self::record_layer::{
-    McapDamage, decompress_chunk, linear_pass, parse_checked, read_summary, schema_of, walk_records,
+    McapDamage, decompress_chunk, decompress_chunk_into, linear_pass, parse_checked, read_summary, schema_of,
+    walk_records,
 };
 use super::bounded::read_at;
 use super::budget::{HELD_CHUNK_BYTES, MAX_TOPICS};
@@ -299,16 +302,18 @@ fn chunk_cost(c: &ChunkIndex) -> u64 {
     c.uncompressed_size.max(c.chunk_length).saturating_add(compressed)
 }
 
-/// `todo` cut into batches of at most half of [`HELD_CHUNK_BYTES`] each (a chunk larger than
-/// that is a batch alone), in order: a batch is delivered while the next is decompressed, and
-/// the two together stay within the budget.
-fn batches<'a>(todo: &[&'a ChunkIndex]) -> Vec<Vec<&'a ChunkIndex>> {
+/// `todo` cut into batches of at most `most` chunks and half of [`HELD_CHUNK_BYTES`] each (a
+/// chunk larger than that is a batch alone), in order: a batch is delivered while the next is
+/// decompressed, and the two together stay within the budget. Small batches keep both sides
+/// busy: the first batch is decompressed with nothing to deliver, and the last delivered with
+/// nothing to decompress (with two batches of 128 MiB, a third of a read ran on one core).
+fn batches<'a>(todo: &[&'a ChunkIndex], most: usize) -> Vec<Vec<&'a ChunkIndex>> {
     let mut out: Vec<Vec<&ChunkIndex>> = Vec::new();
     let mut cost = 0u64;
     for &c in todo {
         let this = chunk_cost(c);
         match out.last_mut() {
-            Some(batch) if cost.saturating_add(this) <= HELD_CHUNK_BYTES / 2 => {
+            Some(batch) if batch.len() < most && cost.saturating_add(this) <= HELD_CHUNK_BYTES / 2 => {
                 batch.push(c);
                 cost += this;
             }
@@ -322,17 +327,37 @@ fn batches<'a>(todo: &[&'a ChunkIndex]) -> Vec<Vec<&'a ChunkIndex>> {
 }
 
 /// A message in a decompressed chunk, waiting to be delivered in log-time order. Its payload is
-/// not copied out: it is `data` of the records of chunk `chunk` in its batch.
+/// not copied out: it is `start..end` of its chunk's records (a chunk is at most
+/// [`MAX_RECORD_BYTES`], so `u32` offsets).
+#[derive(Clone, Copy)]
 struct Pending {
     log_time_ns: u64,
-    channel: u16,
-    chunk: usize,
-    data: std::ops::Range<usize>,
+    /// Index into `info.topics`.
+    topic: u32,
+    start: u32,
+    end: u32,
 }
 
 /// A decompressed chunk's records (the buffer its [`Pending`] ranges index), and its messages on
-/// the wanted channels.
+/// the wanted channels in log-time order (sorted on the pool, stably, where the writer did not
+/// write them in order: that is rare, so the delivering thread only merges).
 type ReadChunk = (Vec<u8>, Vec<Pending>);
+
+/// The channels a read wants, each with its topic: found by index, not hashed, for every message
+/// record of every chunk.
+struct Wanted {
+    /// Channel id → index into `info.topics`, or [`Wanted::NOT`].
+    topic_of: Vec<u32>,
+    any: bool,
+}
+
+impl Wanted {
+    const NOT: u32 = u32::MAX;
+
+    fn topic(&self, channel: u16) -> Option<u32> {
+        self.topic_of.get(usize::from(channel)).copied().filter(|t| *t != Self::NOT)
+    }
+}
 
 /// Reads, checks and decompresses one chunk, keeping the messages of `wanted` channels.
 ///
@@ -346,47 +371,39 @@ fn read_chunk(
     file: &File,
     size: u64,
     index: &ChunkIndex,
-    wanted: &HashSet<u16>,
+    wanted: &Wanted,
+    buffers: &ChunkBuffers,
 ) -> Result<ReadChunk, McapDamage> {
     let end = index.chunk_start_offset.checked_add(index.chunk_length);
     if index.chunk_length > MAX_RECORD_BYTES as u64 || end.is_none_or(|e| e > size) || index.chunk_length < 9
     {
         return Err(McapDamage::IndexOutside { offset: index.chunk_start_offset, len: index.chunk_length });
     }
-    let mut buf = vec![0u8; index.chunk_length as usize];
-    read_at(file, index.chunk_start_offset, &mut buf).map_err(McapDamage::Read)?;
-    // An uncompressed chunk's records are a range of `buf`, kept as they are: no copy.
-    let (decompressed, range) = {
-        let (opcode, rest) = (buf[0], &buf[9..]);
-        let Ok(Record::Chunk { header, data }) = parse_checked(opcode, rest) else {
-            return Err(McapDamage::NotAChunk(index.chunk_start_offset));
-        };
-        if header.uncompressed_size > MAX_RECORD_BYTES as u64 {
-            return Err(McapDamage::ChunkTooLarge(header.uncompressed_size));
+    let n = index.chunk_length as usize;
+    let mut buf = buffers.take();
+    // Filled to `n` by the read: bytes past `n` from an earlier chunk are never looked at, and
+    // only a buffer shorter than this chunk is zeroed, once.
+    if buf.len() < n {
+        buf.resize(n, 0);
+    }
+    let result = read_at(file, index.chunk_start_offset, &mut buf[..n])
+        .map_err(McapDamage::Read)
+        .and_then(|()| chunk_records(index, &buf[..n], buffers));
+    let (records, range) = match result {
+        // An uncompressed chunk's records are a range of `buf`, kept as they are: no copy.
+        Ok(ChunkRecords::Within(range)) => (buf, range),
+        Ok(ChunkRecords::Decompressed(records)) => {
+            buffers.give(buf);
+            let n = records.len();
+            (records, 0..n)
         }
-        // The index's sizes are what the budget counted: the header must agree with them.
-        if header.uncompressed_size != index.uncompressed_size || header.compression != index.compression {
-            return Err(McapDamage::IndexDisagrees {
-                header_size: header.uncompressed_size,
-                header_compression: header.compression,
-                index_size: index.uncompressed_size,
-                index_compression: index.compression.clone(),
-            });
-        }
-        match decompress_chunk(&header, &data, false)? {
-            Cow::Borrowed(records) => {
-                let start = records.as_ptr().addr() - buf.as_ptr().addr();
-                (None, start..start + records.len())
-            }
-            Cow::Owned(records) => {
-                let n = records.len();
-                (Some(records), 0..n)
-            }
+        Err(damage) => {
+            buffers.give(buf);
+            return Err(damage);
         }
     };
-    let records = decompressed.unwrap_or(buf);
     let mut out = Vec::new();
-    walk_records(&records[range], |opcode, body| {
+    let walked = walk_records(&records[range], |opcode, body| {
         // Message: channel id u16, sequence u32, log time u64, publish time u64, then the data.
         const MESSAGE: u8 = 0x05;
         if opcode != MESSAGE {
@@ -396,30 +413,215 @@ fn read_chunk(
             return Err(McapDamage::ShortMessage(body.len()));
         };
         let channel = u16::from_le_bytes([fixed[0], fixed[1]]);
-        if wanted.contains(&channel) {
+        if let Some(topic) = wanted.topic(channel) {
             let log_time_ns = u64::from_le_bytes(fixed[6..14].try_into().expect("8 bytes"));
-            let start = data.as_ptr().addr() - records.as_ptr().addr();
-            out.push(Pending { log_time_ns, channel, chunk: 0, data: start..start + data.len() });
+            // Within the chunk, which is at most MAX_RECORD_BYTES (checked above): fits a u32.
+            let start = (data.as_ptr().addr() - records.as_ptr().addr()) as u32;
+            out.push(Pending { log_time_ns, topic, start, end: start + data.len() as u32 });
         }
         Ok(())
-    })?;
-    Ok((records, out))
+    });
+    if !out.is_sorted_by_key(|m| m.log_time_ns) {
+        out.sort_by_key(|m| m.log_time_ns);
+    }
+    match walked {
+        Ok(()) => Ok((records, out)),
+        Err(damage) => {
+            buffers.give(records);
+            Err(damage)
+        }
+    }
+}
+
+/// Where a chunk's records are, once checked.
+enum ChunkRecords {
+    /// An uncompressed chunk's: this range of the chunk record's bytes.
+    Within(std::ops::Range<usize>),
+    /// A compressed chunk's, decompressed into a buffer of the read's [`ChunkBuffers`].
+    Decompressed(Vec<u8>),
+}
+
+/// The records of the chunk whose record is `bytes` (as the index `index` lists it), checked.
+fn chunk_records(
+    index: &ChunkIndex,
+    bytes: &[u8],
+    buffers: &ChunkBuffers,
+) -> Result<ChunkRecords, McapDamage> {
+    let Ok(Record::Chunk { header, data }) = parse_checked(bytes[0], &bytes[9..]) else {
+        return Err(McapDamage::NotAChunk(index.chunk_start_offset));
+    };
+    if header.uncompressed_size > MAX_RECORD_BYTES as u64 {
+        return Err(McapDamage::ChunkTooLarge(header.uncompressed_size));
+    }
+    // The index's sizes are what the budget counted: the header must agree with them.
+    if header.uncompressed_size != index.uncompressed_size || header.compression != index.compression {
+        return Err(McapDamage::IndexDisagrees {
+            header_size: header.uncompressed_size,
+            header_compression: header.compression,
+            index_size: index.uncompressed_size,
+            index_compression: index.compression.clone(),
+        });
+    }
+    if header.compression.is_empty() {
+        let records = decompress_chunk(&header, &data, false)?;
+        let start = records.as_ptr().addr() - bytes.as_ptr().addr();
+        return Ok(ChunkRecords::Within(start..start + records.len()));
+    }
+    let mut out = buffers.take();
+    match decompress_chunk_into(&header, &data, &mut out) {
+        Ok(()) => Ok(ChunkRecords::Decompressed(out)),
+        Err(damage) => {
+            buffers.give(out);
+            Err(damage)
+        }
+    }
+}
+
+/// Where a read's messages go: the sink, the count and warnings of the read, and the buffers
+/// that chunks wholly delivered are given back to.
+struct Deliver<'r> {
+    info: &'r RecordingInfo,
+    buffers: &'r ChunkBuffers,
+    outcome: &'r mut ReadOutcome,
+    sink: &'r mut dyn FnMut(RawMessage<'_>),
+}
+
+/// The chunks read and not yet wholly delivered, merged by log time across batches.
+///
+/// Each chunk's messages come sorted, and chunks are added in the order of their first message,
+/// so a merge of them gives what a stable sort of all of them would: by log time, then chunk,
+/// then place in the chunk. A heap holds each chunk's next message; where chunks do not overlap
+/// in time (as recorders write them) the same chunk stays on top and a message costs a
+/// comparison or two.
+#[derive(Default)]
+struct Merge {
+    /// Chunk number (in the order added) → its records, messages and cost, until delivered.
+    held: Vec<Option<(ReadChunk, u64)>>,
+    /// What the chunks held cost the read budget, bytes ([`chunk_cost`]).
+    held_cost: u64,
+    /// (log time, chunk number, place in the chunk) of each held chunk's next message.
+    heads: std::collections::BinaryHeap<std::cmp::Reverse<(u64, usize, usize)>>,
+}
+
+impl Merge {
+    /// Adds a batch's chunks, each with its first message's log time in the index and its
+    /// cost, and a warning for each chunk that could not be read.
+    fn add(
+        &mut self,
+        batch: Vec<(u64, u64, Result<ReadChunk, McapDamage>)>,
+        path: &Path,
+        to: &mut Deliver<'_>,
+    ) {
+        for (start_ns, cost, result) in batch {
+            match result {
+                // A chunk with no wanted message (its index listed none) is done with at once.
+                Ok((records, messages)) if messages.is_empty() => to.buffers.give(records),
+                Ok(chunk) => {
+                    let c = self.held.len();
+                    self.heads.push(std::cmp::Reverse((chunk.1[0].log_time_ns, c, 0)));
+                    self.held.push(Some((chunk, cost)));
+                    self.held_cost = self.held_cost.saturating_add(cost);
+                }
+                Err(reason) => to.outcome.warnings.push(Warning {
+                    file: path.to_owned(),
+                    topic: None,
+                    time_s: Some(start_ns as f64 * 1e-9),
+                    message: format!("skipped a damaged chunk: {reason}"),
+                }),
+            }
+        }
+    }
+
+    /// Delivers, in order, the messages held before `final_before` (all of them for `None`),
+    /// and gives back the buffer of each chunk wholly delivered.
+    fn deliver(&mut self, final_before: Option<u64>, to: &mut Deliver<'_>) {
+        while let Some(mut top) = self.heads.peek_mut() {
+            let std::cmp::Reverse((t, c, k)) = *top;
+            if final_before.is_some_and(|f| t >= f) {
+                break;
+            }
+            let Some(((records, messages), cost)) = &self.held[c] else {
+                std::collections::binary_heap::PeekMut::pop(top);
+                continue;
+            };
+            let (m, cost) = (messages[k], *cost);
+            let last = k + 1 == messages.len();
+            match messages.get(k + 1) {
+                Some(next) => *top = std::cmp::Reverse((next.log_time_ns, c, k + 1)),
+                None => {
+                    std::collections::binary_heap::PeekMut::pop(top);
+                }
+            }
+            to.outcome.messages += 1;
+            let data = &records[m.start as usize..m.end as usize];
+            (to.sink)(RawMessage {
+                topic: &to.info.topics[m.topic as usize],
+                log_time_ns: m.log_time_ns,
+                data,
+            });
+            if last {
+                self.held_cost -= cost;
+                if let Some(((records, _), _)) = self.held[c].take() {
+                    to.buffers.give(records);
+                }
+            }
+        }
+    }
+}
+
+/// Buffers for chunks, handed back after a chunk's messages are delivered and taken again for the
+/// next chunk of the read: a fresh buffer for every chunk cost a page fault per 4 KiB of
+/// decompressed records, and a tenth of `analyze` (issue 25). What waits here is bounded apart
+/// from the read budget ([`HELD_CHUNK_BYTES`] counts the chunks in use): at most [`Self::HELD`]
+/// bytes, none larger than [`Self::LARGEST`], so a file of a few huge chunks keeps none.
+#[derive(Default)]
+struct ChunkBuffers {
+    free: std::sync::Mutex<(Vec<Vec<u8>>, usize)>,
+}
+
+impl ChunkBuffers {
+    /// Most bytes of capacity waiting.
+    const HELD: usize = 64 << 20;
+    /// Largest buffer kept: ROS recorders write chunks of a few MiB.
+    const LARGEST: usize = 16 << 20;
+
+    fn take(&self) -> Vec<u8> {
+        let mut free = self.free.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let buf = free.0.pop().unwrap_or_default();
+        free.1 -= buf.capacity();
+        buf
+    }
+
+    fn give(&self, buf: Vec<u8>) {
+        let mut free = self.free.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if buf.capacity() <= Self::LARGEST && free.1 + buf.capacity() <= Self::HELD {
+            free.1 += buf.capacity();
+            free.0.push(buf);
+        }
+    }
 }
 
 impl McapFile {
-    fn wanted(&self, info: &RecordingInfo, topics: &[&str]) -> HashSet<u16> {
-        self.channels
-            .iter()
-            .filter(|(_, t)| topics.iter().any(|want| same_topic(want, &info.topics[**t].name)))
-            .map(|(id, _)| *id)
-            .collect()
+    fn wanted(&self, info: &RecordingInfo, topics: &[&str]) -> Wanted {
+        let mut wanted = Wanted { topic_of: Vec::new(), any: false };
+        for (&id, &t) in &self.channels {
+            if topics.iter().any(|want| same_topic(want, &info.topics[t].name)) {
+                if wanted.topic_of.is_empty() {
+                    // Every channel id: 256 KiB once per read, whatever the file claims.
+                    wanted.topic_of = vec![Wanted::NOT; 1 << 16];
+                }
+                wanted.topic_of[usize::from(id)] = t as u32;
+                wanted.any = true;
+            }
+        }
+        wanted
     }
 
     fn read_indexed(
         &self,
         info: &RecordingInfo,
         chunks: &[ChunkIndex],
-        wanted: &HashSet<u16>,
+        wanted: &Wanted,
         outcome: &mut ReadOutcome,
         sink: &mut dyn FnMut(RawMessage<'_>),
     ) -> Result<(), RecordingError> {
@@ -430,81 +632,60 @@ impl McapFile {
             .iter()
             .filter(|c| {
                 c.message_index_offsets.is_empty()
-                    || c.message_index_offsets.keys().any(|id| wanted.contains(id))
+                    || c.message_index_offsets.keys().any(|id| wanted.topic(*id).is_some())
             })
             .collect();
         todo.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
-        let groups = batches(&todo);
+        let groups = batches(&todo, 2 * rayon::current_num_threads().max(2));
         let cost = |group: &[&ChunkIndex]| group.iter().map(|c| chunk_cost(c)).sum::<u64>();
-        let read_group = |group: &[&ChunkIndex]| -> Vec<(u64, Result<ReadChunk, McapDamage>)> {
+        let buffers = ChunkBuffers::default();
+        let read_group = |group: &[&ChunkIndex]| -> Vec<(u64, u64, Result<ReadChunk, McapDamage>)> {
             group
                 .par_iter()
-                .map(|c| (c.message_start_time, read_chunk(&file, self.size, c, wanted)))
+                .map(|c| {
+                    (c.message_start_time, chunk_cost(c), read_chunk(&file, self.size, c, wanted, &buffers))
+                })
                 .collect()
         };
-        // Each batch is decompressed on the pool while the one before it is delivered here, when
-        // the two fit in the budget together; a batch of one large chunk waits its turn.
+        let mut merge = Merge::default();
+        let mut to = Deliver { info, buffers: &buffers, outcome, sink };
+        // Each batch is decompressed on the pool while what is final of those before it is
+        // delivered here, when the chunks held and the batch fit in the budget together.
         let mut ready = groups.first().map(|g| read_group(g));
         for i in 0..groups.len() {
-            let results = ready.take().unwrap_or_default();
+            merge.add(ready.take().unwrap_or_default(), &self.path, &mut to);
             let mut next = None;
             let next_group = groups.get(i + 1);
+            // No chunk after this batch has a message before its first message's log time.
+            let final_before = next_group.map(|g| g[0].message_start_time);
             let overlap =
-                next_group.is_some_and(|g| cost(&groups[i]).saturating_add(cost(g)) <= HELD_CHUNK_BYTES);
+                next_group.is_some_and(|g| merge.held_cost.saturating_add(cost(g)) <= HELD_CHUNK_BYTES);
             rayon::in_place_scope(|s| {
                 if let Some(group) = next_group.filter(|_| overlap) {
                     let (next, read_group) = (&mut next, &read_group);
                     s.spawn(move |_| *next = Some(read_group(group)));
                 }
-                self.deliver(info, results, outcome, sink);
+                merge.deliver(final_before, &mut to);
             });
             if let Some(group) = next_group.filter(|_| !overlap) {
+                // Chunks still held (overlapping later ones in time) and the next batch do not
+                // fit together: what is held goes now, in order among itself, as when a batch
+                // was the unit of the merge.
+                if merge.held_cost.saturating_add(cost(group)) > HELD_CHUNK_BYTES {
+                    merge.deliver(None, &mut to);
+                }
                 next = Some(read_group(group));
             }
             ready = next;
         }
+        merge.deliver(None, &mut to);
         Ok(())
-    }
-
-    /// Delivers a batch's messages in log-time order, and a warning for each chunk it skipped.
-    fn deliver(
-        &self,
-        info: &RecordingInfo,
-        results: Vec<(u64, Result<ReadChunk, McapDamage>)>,
-        outcome: &mut ReadOutcome,
-        sink: &mut dyn FnMut(RawMessage<'_>),
-    ) {
-        let mut chunks = Vec::with_capacity(results.len());
-        let mut pending = Vec::new();
-        for (start_ns, result) in results {
-            match result {
-                Ok((records, messages)) => {
-                    let chunk = chunks.len();
-                    pending.extend(messages.into_iter().map(|m| Pending { chunk, ..m }));
-                    chunks.push(records);
-                }
-                Err(reason) => outcome.warnings.push(Warning {
-                    file: self.path.clone(),
-                    topic: None,
-                    time_s: Some(start_ns as f64 * 1e-9),
-                    message: format!("skipped a damaged chunk: {reason}"),
-                }),
-            }
-        }
-        pending.sort_by_key(|m| m.log_time_ns);
-        for m in pending {
-            if let Some(&t) = self.channels.get(&m.channel) {
-                outcome.messages += 1;
-                let data = &chunks[m.chunk][m.data];
-                sink(RawMessage { topic: &info.topics[t], log_time_ns: m.log_time_ns, data });
-            }
-        }
     }
 
     fn read_linear(
         &self,
         info: &RecordingInfo,
-        wanted: &HashSet<u16>,
+        wanted: &Wanted,
         outcome: &mut ReadOutcome,
         sink: &mut dyn FnMut(RawMessage<'_>),
     ) -> Result<(), RecordingError> {
@@ -516,12 +697,15 @@ impl McapFile {
             self.size,
             |record| {
                 if let Record::Message { header, data } = record
-                    && wanted.contains(&header.channel_id)
-                    && let Some(&t) = self.channels.get(&header.channel_id)
+                    && let Some(t) = wanted.topic(header.channel_id)
                 {
                     delivered += 1;
                     last_time = Some(header.log_time);
-                    sink(RawMessage { topic: &info.topics[t], log_time_ns: header.log_time, data: &data });
+                    sink(RawMessage {
+                        topic: &info.topics[t as usize],
+                        log_time_ns: header.log_time,
+                        data: &data,
+                    });
                 }
             },
             &mut |offset, reason| damage = Some((offset, reason)),
@@ -560,7 +744,7 @@ impl Recording for McapRecording {
         for file in &self.files {
             outcome.warnings.extend(file.open_warnings.iter().cloned());
             let wanted = file.wanted(&self.info, topics);
-            if wanted.is_empty() {
+            if !wanted.any {
                 continue;
             }
             match &file.chunks {
