@@ -201,7 +201,6 @@ struct Sampler<'p> {
     collect: bool,
     backwards: HashMap<String, (u64, u64)>,
     bad: HashMap<(String, String), (u64, u64)>,
-    used: HashMap<Input, u64>,
     /// Per input (in [`Input::ALL`] order): log times of its first and last usable message, and
     /// how many, for [`crate::inputs::is_silent`].
     heard: [Option<(u64, u64, u64)>; Input::ALL.len()],
@@ -228,7 +227,6 @@ impl<'p> Sampler<'p> {
             collect,
             backwards: HashMap::new(),
             bad: HashMap::new(),
-            used: HashMap::new(),
             heard: [None; Input::ALL.len()],
             full: None,
             path,
@@ -335,7 +333,6 @@ impl<'p> Sampler<'p> {
         }
         ticks.end_ns = ticks.end_ns.max(t);
         for role in roles {
-            *self.used.entry(role.input).or_default() += 1;
             if let Some(i) = Input::ALL.iter().position(|x| *x == role.input) {
                 let heard = self.heard[i].get_or_insert((t, t, 0));
                 *heard = (heard.0, t, heard.2 + 1);
@@ -399,11 +396,13 @@ impl<'p> Sampler<'p> {
                 message: format!("{n} message(s) skipped: {reason}"),
             });
         }
-        let used = self.used;
+        let heard = self.heard;
+        let used =
+            |input: Input| Input::ALL.iter().position(|x| *x == input).and_then(|i| heard[i]).is_some();
         ticks.inputs = statuses
             .into_iter()
             .map(|(input, status)| match status {
-                InputStatus::Topic(t) if used.get(&input).copied().unwrap_or(0) == 0 => {
+                InputStatus::Topic(t) if !used(input) => {
                     if input == Input::Goal && self.fixed_goal.is_some() {
                         (input, InputStatus::FixedGoal(format!("no usable message on {t}")))
                     } else {

@@ -9,7 +9,7 @@ use std::marker::PhantomData;
 
 use serde::{Deserialize, Serialize};
 
-use super::{DecodeError, Endian, Header2, Wire};
+use super::{DecodeError, Endian, ReadHeader2, Wire};
 
 /// The byte order a CDR payload's encapsulation header names.
 pub(super) enum Order {
@@ -50,7 +50,7 @@ impl CdrOrder for byteorder::LittleEndian {
 }
 
 impl<BO: CdrOrder> Wire for Cdr<BO> {
-    type Header = Header2;
+    type Header = ReadHeader2;
     type Order = BO;
     const ENDIAN: Endian = BO::ENDIAN;
     const ALIGNED: bool = true;

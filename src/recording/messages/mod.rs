@@ -441,7 +441,8 @@ use dispatch;
 /// The message structs above are shared by both encodings; only the header differs (ROS 1 has
 /// `seq`), so one [`reduce`] serves both.
 pub(crate) trait Wire {
-    /// `std_msgs/Header` in this encoding.
+    /// `std_msgs/Header` in this encoding, as the decoders read it: its frame id passed over
+    /// ([`Skipped`]).
     type Header: for<'de> Deserialize<'de>;
     /// The byte order of numbers.
     type Order: byteorder::ByteOrder;
@@ -474,7 +475,52 @@ struct ScanHead<H> {
 #[allow(dead_code)]
 struct OdometryHead<H> {
     header: H,
-    child_frame_id: String,
+    child_frame_id: Skipped,
+}
+
+/// A string the decoders pass over and do not keep (a frame id): read as serde reads a
+/// `String`, with the same checks and the same errors (a CDR string that is not UTF-8 is one),
+/// but not copied out. A `String` here was an allocation per message, a tenth of a read's time
+/// on one core (issue 25).
+pub(crate) struct Skipped;
+
+impl<'de> Deserialize<'de> for Skipped {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Pass;
+        impl serde::de::Visitor<'_> for Pass {
+            type Value = Skipped;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a string")
+            }
+            fn visit_str<E: serde::de::Error>(self, _: &str) -> Result<Skipped, E> {
+                Ok(Skipped)
+            }
+            fn visit_string<E: serde::de::Error>(self, _: String) -> Result<Skipped, E> {
+                Ok(Skipped)
+            }
+        }
+        deserializer.deserialize_str(Pass)
+    }
+}
+
+/// `std_msgs/Header` as ROS 2 serialises it, read by the decoders ([`Header2`] with its frame
+/// id [`Skipped`]).
+#[derive(Deserialize)]
+#[allow(dead_code)]
+pub(crate) struct ReadHeader2 {
+    stamp: Time2,
+    frame_id: Skipped,
+}
+
+/// `std_msgs/Header` as ROS 1 serialises it, read by the decoders ([`Header1`] with its frame
+/// id [`Skipped`]).
+#[derive(Deserialize)]
+#[allow(dead_code)]
+pub(crate) struct ReadHeader1 {
+    seq: u32,
+    secs: u32,
+    nsecs: u32,
+    frame_id: Skipped,
 }
 
 /// The bytes of the `float32[]` whose length prefix is at (or, aligned, after) byte `at` of

@@ -14,13 +14,13 @@ use std::fmt;
 
 use serde::de::{self, DeserializeSeed, SeqAccess, Visitor};
 
-use super::{DecodeError, Endian, Header1, Wire};
+use super::{DecodeError, Endian, ReadHeader1, Wire};
 
 /// The ROS 1 wire format, for [`super::reduce`].
 pub(super) struct Ros1;
 
 impl Wire for Ros1 {
-    type Header = Header1;
+    type Header = ReadHeader1;
     type Order = byteorder::LittleEndian;
     const ENDIAN: Endian = Endian::Little;
     const ALIGNED: bool = false;
@@ -279,8 +279,8 @@ impl<'de> SeqAccess<'de> for Elements<'_, 'de> {
 #[cfg(test)]
 mod tests {
     use super::super::{
-        Decoded, Encoding, Imu, LaserScan, Odometry, PoseStamped, PoseWithCovarianceStamped, Quaternion,
-        RosType, Vector3,
+        Decoded, Encoding, Header1, Imu, LaserScan, Odometry, PoseStamped, PoseWithCovarianceStamped,
+        Quaternion, RosType, Vector3,
     };
     use super::*;
 
