@@ -4,10 +4,14 @@
 //! [`Ticks`](robot_vitals::inputs::Ticks). Reported twice: as MB/s of the file and as
 //! messages/s on the mapped topics.
 //!
-//! Two more groups put that in context: `decompress_only`, the physical limit of a read (every
-//! chunk of the file decompressed and its records walked, no message decoded: `Recording::read`
-//! of every topic with a sink that does nothing), and `analyze_1hz`, what `robot-vitals analyze`
-//! does with the husky profile as shipped (1 Hz, the paper's rate): open, sample, analyse.
+//! Four more groups put that in context (issue 25), from the limit up:
+//! - `decompress_only`: the physical limit of a read, every chunk of the file read and
+//!   decompressed with zstd's one-shot API, nothing else (written here apart from the reader);
+//! - `records_only`: this crate's reader of every topic with a sink that only counts: every chunk
+//!   decompressed, CRC-checked and its records walked, no message decoded;
+//! - `decode_1hz`: the husky profile's topics decoded and sampled at its own rate (1 Hz, the
+//!   paper's), no vital;
+//! - `analyze_1hz`: what `robot-vitals analyze` does with that profile: open, sample, analyse.
 //!
 //! The recording (~69 MB) is simulated once into `$TMPDIR/robot-vitals-bench/patrol_1h.mcap`
 //! and reused from there; delete it to regenerate it. `ROBOT_VITALS_BENCH_RECORDING=FILE` reads
@@ -75,12 +79,23 @@ fn bench(c: &mut Criterion) {
     elements.bench_function(format!("{name}_10hz"), |b| b.iter(|| read_to_ticks(&path, &profile)));
     elements.finish();
 
-    // Every chunk decompressed, nothing decoded: no read of this file can be faster than this.
-    let all: Vec<&str> = info.topics.iter().map(|t| t.name.as_str()).collect();
+    // The physical limit: every chunk of the file read and decompressed, nothing else. Written
+    // here against the `mcap` crate's summary and zstd's one-shot API, not through this crate's
+    // reader, so that the limit cannot get slower with the reader it bounds.
+    let limit_chunks = chunk_limit::chunks(&path);
     let mut limit = c.benchmark_group("decompress_only");
     limit.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     limit.throughput(Throughput::Bytes(size));
-    limit.bench_function(&name, |b| {
+    limit.bench_function(&name, |b| b.iter(|| chunk_limit::decompress_all(&path, &limit_chunks)));
+    limit.finish();
+
+    // This crate's reader of every topic with a sink that only counts: decompressed, CRC-checked
+    // and the records walked, no message decoded.
+    let all: Vec<&str> = info.topics.iter().map(|t| t.name.as_str()).collect();
+    let mut records = c.benchmark_group("records_only");
+    records.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    records.throughput(Throughput::Bytes(size));
+    records.bench_function(&name, |b| {
         b.iter(|| {
             let mut recording = recording::open(&path).expect("open the patrol");
             let mut n = 0u64;
@@ -88,10 +103,17 @@ fn bench(c: &mut Criterion) {
             n
         })
     });
-    limit.finish();
+    records.finish();
+
+    // Decoded and sampled at the husky profile's own rate, no vital: `analyze` less the analysis.
+    let husky = Profile::built_in("husky").expect("husky");
+    let mut decode = c.benchmark_group("decode_1hz");
+    decode.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    decode.throughput(Throughput::Bytes(size));
+    decode.bench_function(&name, |b| b.iter(|| read_to_ticks(&path, &husky).len()));
+    decode.finish();
 
     // `analyze` at the husky profile's own rate: read, sample and every vital.
-    let husky = Profile::built_in("husky").expect("husky");
     assert_eq!(husky.sampling.rate_hz, 1.0);
     let mut analyze = c.benchmark_group("analyze_1hz");
     analyze.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
@@ -100,6 +122,62 @@ fn bench(c: &mut Criterion) {
         b.iter(|| analyze_file(&path, &husky, &mut |_| {}).expect("analyse the patrol").1.len())
     });
     analyze.finish();
+}
+
+/// The decompression limit, apart from this crate's reader.
+mod chunk_limit {
+    use std::fs::File;
+    use std::os::unix::fs::FileExt;
+    use std::path::Path;
+
+    use rayon::prelude::*;
+
+    /// A chunk's compressed records: where they are in the file, how long, what they hold.
+    pub struct Chunk {
+        offset: u64,
+        len: usize,
+        uncompressed: usize,
+    }
+
+    /// The chunks of an MCAP file with a summary, their records located from their headers.
+    pub fn chunks(path: &Path) -> Vec<Chunk> {
+        let bytes = std::fs::read(path).expect("read the recording");
+        let summary = mcap::Summary::read(&bytes).expect("a summary").expect("an indexed MCAP file");
+        summary
+            .chunk_indexes
+            .iter()
+            .map(|c| {
+                // Chunk record: opcode, length (u64), start and end times, uncompressed size (u64),
+                // CRC (u32), compression (u32 length and the name), records length (u64), records.
+                let at = c.chunk_start_offset as usize + 1 + 8 + 8 + 8 + 8 + 4;
+                let name_len = u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
+                let records_at = at + 4 + name_len + 8;
+                let len = u64::from_le_bytes(bytes[records_at - 8..records_at].try_into().expect("8 bytes"))
+                    as usize;
+                assert_eq!(&bytes[at + 4..at + 4 + name_len], b"zstd", "a zstd chunk");
+                Chunk { offset: records_at as u64, len, uncompressed: c.uncompressed_size as usize }
+            })
+            .collect()
+    }
+
+    /// Reads and decompresses every chunk on the rayon pool (one core under `taskset -c 0`),
+    /// each thread with one context and two buffers reused: the bytes decompressed.
+    pub fn decompress_all(path: &Path, chunks: &[Chunk]) -> usize {
+        let file = File::open(path).expect("open the recording");
+        chunks
+            .par_iter()
+            .map_init(
+                || (zstd::bulk::Decompressor::new().expect("a zstd context"), Vec::new(), Vec::new()),
+                |(dctx, compressed, records), c| {
+                    compressed.resize(c.len, 0);
+                    file.read_exact_at(compressed, c.offset).expect("read a chunk");
+                    records.clear();
+                    records.reserve(c.uncompressed);
+                    dctx.decompress_to_buffer(&compressed[..], records).expect("decompress a chunk")
+                },
+            )
+            .sum()
+    }
 }
 
 criterion_group!(benches, bench);
