@@ -306,7 +306,8 @@ fn chunk_cost(c: &ChunkIndex) -> u64 {
 /// chunk larger than that is a batch alone), in order: a batch is delivered while the next is
 /// decompressed, and the two together stay within the budget. Small batches keep both sides
 /// busy: the first batch is decompressed with nothing to deliver, and the last delivered with
-/// nothing to decompress (with two batches of 128 MiB, a third of a read ran on one core).
+/// nothing to decompress (with batches of up to 128 MiB, an hour's 254 MB of records were three
+/// batches, so most of a read had one side idle; benches/README.md has the figures).
 fn batches<'a>(todo: &[&'a ChunkIndex], most: usize) -> Vec<Vec<&'a ChunkIndex>> {
     let mut out: Vec<Vec<&ChunkIndex>> = Vec::new();
     let mut cost = 0u64;
@@ -560,7 +561,7 @@ impl Merge {
                 data,
             });
             if last {
-                self.held_cost -= cost;
+                self.held_cost = self.held_cost.saturating_sub(cost);
                 if let Some(((records, _), _)) = self.held[c].take() {
                     to.buffers.give(records);
                 }
