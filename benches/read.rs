@@ -139,7 +139,7 @@ mod chunk_limit {
         uncompressed: usize,
     }
 
-    /// The chunks of an MCAP file with a summary, their records located from their headers.
+    /// The chunks of an MCAP file with a summary, their records located by the `mcap` crate.
     pub fn chunks(path: &Path) -> Vec<Chunk> {
         let bytes = std::fs::read(path).expect("read the recording");
         let summary = mcap::Summary::read(&bytes).expect("a summary").expect("an indexed MCAP file");
@@ -147,15 +147,17 @@ mod chunk_limit {
             .chunk_indexes
             .iter()
             .map(|c| {
-                // Chunk record: opcode, length (u64), start and end times, uncompressed size (u64),
-                // CRC (u32), compression (u32 length and the name), records length (u64), records.
-                let at = c.chunk_start_offset as usize + 1 + 8 + 8 + 8 + 8 + 4;
-                let name_len = u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
-                let records_at = at + 4 + name_len + 8;
-                let len = u64::from_le_bytes(bytes[records_at - 8..records_at].try_into().expect("8 bytes"))
-                    as usize;
-                assert_eq!(&bytes[at + 4..at + 4 + name_len], b"zstd", "a zstd chunk");
-                Chunk { offset: records_at as u64, len, uncompressed: c.uncompressed_size as usize }
+                // A record: opcode, length (u64), body; its data located in `bytes`.
+                let start = c.chunk_start_offset as usize;
+                let body = &bytes[start + 9..start + c.chunk_length as usize];
+                let Ok(mcap::records::Record::Chunk { header, data }) =
+                    mcap::parse_record(bytes[start], body)
+                else {
+                    panic!("no chunk record at {start}");
+                };
+                assert_eq!(header.compression, "zstd", "a zstd chunk");
+                let offset = (data.as_ptr().addr() - bytes.as_ptr().addr()) as u64;
+                Chunk { offset, len: data.len(), uncompressed: header.uncompressed_size as usize }
             })
             .collect()
     }

@@ -28,6 +28,12 @@ impl Input {
     /// Every input, in profile order.
     pub const ALL: [Input; 5] = [Self::EkfOdometry, Self::RawOdometry, Self::Imu, Self::Scan, Self::Goal];
 
+    /// Its place in [`Input::ALL`], for arrays kept per input.
+    pub fn index(self) -> usize {
+        // `ALL` lists the variants in declaration order (checked by `index_is_the_place_in_all`).
+        self as usize
+    }
+
     /// The profile key under `topics`.
     pub fn role(self) -> &'static str {
         match self {
@@ -238,6 +244,13 @@ impl Ticks {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn index_is_the_place_in_all() {
+        for (i, input) in Input::ALL.iter().enumerate() {
+            assert_eq!(input.index(), i, "{input:?}");
+        }
+    }
 
     #[test]
     fn silence_is_two_seconds_or_three_mean_periods_whichever_is_longer() {

@@ -333,10 +333,8 @@ impl<'p> Sampler<'p> {
         }
         ticks.end_ns = ticks.end_ns.max(t);
         for role in roles {
-            if let Some(i) = Input::ALL.iter().position(|x| *x == role.input) {
-                let heard = self.heard[i].get_or_insert((t, t, 0));
-                *heard = (heard.0, t, heard.2 + 1);
-            }
+            let heard = self.heard[role.input.index()].get_or_insert((t, t, 0));
+            *heard = (heard.0, t, heard.2 + 1);
             match (&role.input, &decoded) {
                 (Input::EkfOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.ekf = Some(*p),
                 (Input::RawOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.raw = Some(*p),
@@ -397,8 +395,7 @@ impl<'p> Sampler<'p> {
             });
         }
         let heard = self.heard;
-        let used =
-            |input: Input| Input::ALL.iter().position(|x| *x == input).and_then(|i| heard[i]).is_some();
+        let used = |input: Input| heard[input.index()].is_some();
         ticks.inputs = statuses
             .into_iter()
             .map(|(input, status)| match status {

@@ -85,8 +85,8 @@ const WHOLE_RATIO: u64 = 64;
 /// zstd, the codec of nearly every MCAP file, is decompressed in one call into `out`'s spare
 /// capacity when the claim is plausible for the compressed size (at most [`WHOLE_RATIO`] times
 /// it, and within [`MAX_RECORD_BYTES`]): no copy through a small buffer, no streaming window,
-/// and no fresh pages where `out` is a buffer used before. That was a fifth of `analyze` (issue
-/// 25). Otherwise, for the other codecs, and for a chunk that fails so, this is [`decompress`]
+/// and no fresh pages where `out` is a buffer used before (the copy through the small buffer alone
+/// was 8 % of `analyze`'s cycles on one core, issue 25). Otherwise, for the other codecs, and for a chunk that fails so, this is [`decompress`]
 /// into `out`.
 pub(crate) fn decompress_whole_into(
     codec: Codec,

@@ -24,8 +24,8 @@ use mcap::records::{ChunkIndex, Record};
 use rayon::prelude::*;
 
 use self::record_layer::{
-    McapDamage, decompress_chunk, decompress_chunk_into, linear_pass, parse_checked, read_summary, schema_of,
-    walk_records,
+    McapDamage, codec_of, decompress_chunk, decompress_chunk_into, linear_pass, parse_checked, read_summary,
+    schema_of, walk_records,
 };
 use super::bounded::read_at;
 use super::budget::{HELD_CHUNK_BYTES, MAX_TOPICS};
@@ -347,13 +347,17 @@ type ReadChunk = (Vec<u8>, Vec<Pending>);
 /// The channels a read wants, each with its topic: found by index, not hashed, for every message
 /// record of every chunk.
 struct Wanted {
-    /// Channel id → index into `info.topics`, or [`Wanted::NOT`].
+    /// Channel id → index into `info.topics`, or [`Wanted::NOT`]; empty when no channel is
+    /// wanted.
     topic_of: Vec<u32>,
-    any: bool,
 }
 
 impl Wanted {
     const NOT: u32 = u32::MAX;
+
+    fn any(&self) -> bool {
+        !self.topic_of.is_empty()
+    }
 
     fn topic(&self, channel: u16) -> Option<u32> {
         self.topic_of.get(usize::from(channel)).copied().filter(|t| *t != Self::NOT)
@@ -422,9 +426,8 @@ fn read_chunk(
         }
         Ok(())
     });
-    if !out.is_sorted_by_key(|m| m.log_time_ns) {
-        out.sort_by_key(|m| m.log_time_ns);
-    }
+    // Linear on messages already in order (one run), as writers write them.
+    out.sort_by_key(|m| m.log_time_ns);
     match walked {
         Ok(()) => Ok((records, out)),
         Err(damage) => {
@@ -463,13 +466,13 @@ fn chunk_records(
             index_compression: index.compression.clone(),
         });
     }
-    if header.compression.is_empty() {
+    let Some(codec) = codec_of(&header)? else {
         let records = decompress_chunk(&header, &data, false)?;
         let start = records.as_ptr().addr() - bytes.as_ptr().addr();
         return Ok(ChunkRecords::Within(start..start + records.len()));
-    }
+    };
     let mut out = buffers.take();
-    match decompress_chunk_into(&header, &data, &mut out) {
+    match decompress_chunk_into(&header, codec, &data, &mut out) {
         Ok(()) => Ok(ChunkRecords::Decompressed(out)),
         Err(damage) => {
             buffers.give(out);
@@ -572,7 +575,8 @@ impl Merge {
 
 /// Buffers for chunks, handed back after a chunk's messages are delivered and taken again for the
 /// next chunk of the read: a fresh buffer for every chunk cost a page fault per 4 KiB of
-/// decompressed records, and a tenth of `analyze` (issue 25). What waits here is bounded apart
+/// decompressed records (faults and zeroed pages were about a tenth of `analyze`'s cycles on one
+/// core, issue 25). What waits here is bounded apart
 /// from the read budget ([`HELD_CHUNK_BYTES`] counts the chunks in use): at most [`Self::HELD`]
 /// bytes, none larger than [`Self::LARGEST`], so a file of a few huge chunks keeps none.
 #[derive(Default)]
@@ -604,7 +608,7 @@ impl ChunkBuffers {
 
 impl McapFile {
     fn wanted(&self, info: &RecordingInfo, topics: &[&str]) -> Wanted {
-        let mut wanted = Wanted { topic_of: Vec::new(), any: false };
+        let mut wanted = Wanted { topic_of: Vec::new() };
         for (&id, &t) in &self.channels {
             if topics.iter().any(|want| same_topic(want, &info.topics[t].name)) {
                 if wanted.topic_of.is_empty() {
@@ -612,7 +616,6 @@ impl McapFile {
                     wanted.topic_of = vec![Wanted::NOT; 1 << 16];
                 }
                 wanted.topic_of[usize::from(id)] = t as u32;
-                wanted.any = true;
             }
         }
         wanted
@@ -745,7 +748,7 @@ impl Recording for McapRecording {
         for file in &self.files {
             outcome.warnings.extend(file.open_warnings.iter().cloned());
             let wanted = file.wanted(&self.info, topics);
-            if !wanted.any {
+            if !wanted.any() {
                 continue;
             }
             match &file.chunks {

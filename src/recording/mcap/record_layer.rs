@@ -488,12 +488,7 @@ pub(super) fn decompress_chunk<'a>(
     cut: bool,
 ) -> Result<Cow<'a, [u8]>, McapDamage> {
     let size = header.uncompressed_size;
-    let codec = match header.compression.as_str() {
-        "" => None,
-        "zstd" => Some(Codec::Zstd),
-        "lz4" => Some(Codec::Lz4),
-        other => return Err(McapDamage::UnknownCompression(other.to_owned())),
-    };
+    let codec = codec_of(header)?;
     let records: Cow<'a, [u8]> = match codec {
         None => data.into(),
         Some(codec) => match bounded::decompress(codec, data, size) {
@@ -510,21 +505,28 @@ pub(super) fn decompress_chunk<'a>(
 
 /// A compressed chunk's records decompressed into `out` (its capacity reused from chunk to
 /// chunk) and checked as [`decompress_chunk`] checks a chunk that is not cut; `data` is the
-/// chunk's compressed bytes, its compression named. See [`bounded::decompress_whole_into`].
+/// chunk's compressed bytes, in `codec` ([`codec_of`] its header). See
+/// [`bounded::decompress_whole_into`].
 pub(super) fn decompress_chunk_into(
     header: &mcap::records::ChunkHeader,
+    codec: Codec,
     data: &[u8],
     out: &mut Vec<u8>,
 ) -> Result<(), McapDamage> {
-    let codec = match header.compression.as_str() {
-        "zstd" => Codec::Zstd,
-        "lz4" => Codec::Lz4,
-        other => return Err(McapDamage::UnknownCompression(other.to_owned())),
-    };
     if let Some(cause) = bounded::decompress_whole_into(codec, data, header.uncompressed_size, out) {
         return Err(McapDamage::Decompress { codec: codec.name(), cause });
     }
     check_whole(header, out)
+}
+
+/// The chunk's compression: `None` for none, an error for one this reader does not know.
+pub(super) fn codec_of(header: &mcap::records::ChunkHeader) -> Result<Option<Codec>, McapDamage> {
+    match header.compression.as_str() {
+        "" => Ok(None),
+        "zstd" => Ok(Some(Codec::Zstd)),
+        "lz4" => Ok(Some(Codec::Lz4)),
+        other => Err(McapDamage::UnknownCompression(other.to_owned())),
+    }
 }
 
 /// A whole chunk's records against its header: the size it claims, and its CRC.

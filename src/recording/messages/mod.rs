@@ -480,8 +480,8 @@ struct OdometryHead<H> {
 
 /// A string the decoders pass over and do not keep (a frame id): read as serde reads a
 /// `String`, with the same checks and the same errors (a CDR string that is not UTF-8 is one),
-/// but not copied out. A `String` here was an allocation per message, a tenth of a read's time
-/// on one core (issue 25).
+/// but not copied out: a `String` here was an allocation and a copy per message, on the thread
+/// that delivers them (issue 25).
 pub(crate) struct Skipped;
 
 impl<'de> Deserialize<'de> for Skipped {
