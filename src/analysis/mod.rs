@@ -542,10 +542,9 @@ pub fn analyze_file(
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(crate::recording::RecordingInfo, Analysis), AnalyseError> {
-    let mut recording = crate::recording::open(path).map_err(AnalyseError::Open)?;
-    let ticks =
-        crate::sampling::sample(recording.as_mut(), profile, progress).map_err(AnalyseError::Sample)?;
-    Ok((recording.info().clone(), Analysis::new(Arc::new(ticks), profile)))
+    let (info, sampled) = open_and_sample(path, profile, progress)?;
+    let ticks = sampled.map_err(AnalyseError::Sample)?;
+    Ok((info, Analysis::new(Arc::new(ticks), profile)))
 }
 
 /// [`analyze_file`], except that a recording with nothing on the topics the profile maps gives
@@ -556,21 +555,30 @@ pub fn analyze_file_or_empty(
     profile: &Profile,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(crate::recording::RecordingInfo, Analysis), AnalyseError> {
+    let (info, sampled) = open_and_sample(path, profile, progress)?;
+    let ticks = match sampled {
+        Ok(ticks) => ticks,
+        Err(crate::sampling::SamplingError::Empty { .. }) => Ticks {
+            start_ns: info.start_ns.unwrap_or(0),
+            dt_s: 1.0 / profile.sampling.rate_hz,
+            inputs: crate::sampling::input_statuses(&info, profile),
+            ..Default::default()
+        },
+        Err(e) => return Err(AnalyseError::Sample(e)),
+    };
+    Ok((info, Analysis::new(Arc::new(ticks), profile)))
+}
+
+/// Opens `path` and samples it under `profile`: what the recording holds, and its ticks or why
+/// it gave none (an error opening it is the caller's at once).
+fn open_and_sample(
+    path: &std::path::Path,
+    profile: &Profile,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(crate::recording::RecordingInfo, Result<Ticks, crate::sampling::SamplingError>), AnalyseError> {
     let mut recording = crate::recording::open(path).map_err(AnalyseError::Open)?;
-    match crate::sampling::sample(recording.as_mut(), profile, progress) {
-        Ok(ticks) => Ok((recording.info().clone(), Analysis::new(Arc::new(ticks), profile))),
-        Err(crate::sampling::SamplingError::Empty { .. }) => {
-            let info = recording.info().clone();
-            let ticks = Ticks {
-                start_ns: info.start_ns.unwrap_or(0),
-                dt_s: 1.0 / profile.sampling.rate_hz,
-                inputs: crate::sampling::input_statuses(&info, profile),
-                ..Default::default()
-            };
-            Ok((info, Analysis::new(Arc::new(ticks), profile)))
-        }
-        Err(e) => Err(AnalyseError::Sample(e)),
-    }
+    let sampled = crate::sampling::sample(recording.as_mut(), profile, progress);
+    Ok((recording.info().clone(), sampled))
 }
 
 /// The vitals that take part in the health under `profile` (enabled and observed): id, weight
