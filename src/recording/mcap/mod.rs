@@ -2,13 +2,12 @@
 //!
 //! An indexed file (one with a summary and chunk indexes, as `ros2 bag record` writes) is read
 //! through its chunk index: chunks holding none of the wanted channels are skipped without being
-//! read, the rest are decompressed on the pool, several ahead of the one being delivered, and
-//! their messages delivered in log-time order. What can run on the pool does (each chunk read,
-//! decompressed in one call, CRC-checked, its message records found and sorted), so that the
-//! delivering thread only merges the chunks' sorted messages and hands them on; chunk buffers are
-//! reused from chunk to chunk ([`ChunkBuffers`]). The index is checked at open: each chunk is
-//! listed once (an entry repeating an offset is dropped), inside the file, and overlapping no
-//! other; the chunks being read and those waiting to be delivered hold no more decompressed
+//! read, the rest are decompressed in parallel batches and their messages delivered in log-time
+//! order. What can run on the pool does (each chunk read, decompressed in one call, CRC-checked,
+//! its message records found and sorted), so that the delivering thread only merges the chunks'
+//! sorted messages and hands them on; chunk buffers are reused from chunk to chunk
+//! ([`ChunkBuffers`]). The index is checked at open: each chunk is listed once (an entry repeating an offset
+//! is dropped), inside the file, and overlapping no other; a batch holds no more decompressed
 //! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
 //! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
 //! footer) is read front to back, and its topics are learnt by a first pass at open. The record
@@ -22,6 +21,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use mcap::records::{ChunkIndex, Record};
+use rayon::prelude::*;
 
 use self::record_layer::{
     McapDamage, codec_of, decompress_chunk, decompress_chunk_into, linear_pass, parse_checked, read_summary,
@@ -302,10 +302,30 @@ fn chunk_cost(c: &ChunkIndex) -> u64 {
     c.uncompressed_size.max(c.chunk_length).saturating_add(compressed)
 }
 
-/// Chunks a read keeps in flight on the pool per thread, at most (and within the budget, see
-/// [`McapFile::read_indexed`]): enough that a thread finishing a chunk finds the next one
-/// waiting while the delivering thread works through the earlier ones.
-const AHEAD_PER_THREAD: usize = 2;
+/// `todo` cut into batches of at most `most` chunks and half of [`HELD_CHUNK_BYTES`] each (a
+/// chunk larger than that is a batch alone), in order: a batch is delivered while the next is
+/// decompressed, and the two together stay within the budget. Small batches keep both sides
+/// busy: the first batch is decompressed with nothing to deliver, and the last delivered with
+/// nothing to decompress (with batches of up to 128 MiB, an hour's 254 MB of records were three
+/// batches, so most of a read had one side idle; benches/README.md has the figures).
+fn batches<'a>(todo: &[&'a ChunkIndex], most: usize) -> Vec<Vec<&'a ChunkIndex>> {
+    let mut out: Vec<Vec<&ChunkIndex>> = Vec::new();
+    let mut cost = 0u64;
+    for &c in todo {
+        let this = chunk_cost(c);
+        match out.last_mut() {
+            Some(batch) if batch.len() < most && cost.saturating_add(this) <= HELD_CHUNK_BYTES / 2 => {
+                batch.push(c);
+                cost += this;
+            }
+            _ => {
+                out.push(vec![c]);
+                cost = this;
+            }
+        }
+    }
+    out
+}
 
 /// A message in a decompressed chunk, waiting to be delivered in log-time order. Its payload is
 /// not copied out: it is `start..end` of its chunk's records (a chunk is at most
@@ -470,99 +490,7 @@ struct Deliver<'r> {
     sink: &'r mut dyn FnMut(RawMessage<'_>),
 }
 
-/// A chunk read on the pool: its first message's log time in the index, its cost, and what
-/// came of the read.
-struct Read {
-    start_ns: u64,
-    cost: u64,
-    result: Result<ReadChunk, McapDamage>,
-}
-
-/// What a pool task sends back for chunk `i` (in the read's order): `read` is `None` only if
-/// the read panicked.
-struct Arrival {
-    i: usize,
-    read: Option<Read>,
-}
-
-/// The next chunk to arrive from the pool, whichever it is; `None` if none can (the senders are
-/// gone). The delivering thread may itself be one of the pool's (a read inside
-/// `ThreadPool::install`, or one of an experiment's runs analysed in parallel): blocking there
-/// could leave the chunks it waits for queued behind it, unread, so it reads them itself until
-/// the pool has nothing queued, and only then waits.
-fn next_arrival(arrivals: &std::sync::mpsc::Receiver<Arrival>) -> Option<Arrival> {
-    loop {
-        match arrivals.try_recv() {
-            Ok(arrival) => return Some(arrival),
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => return None,
-            Err(std::sync::mpsc::TryRecvError::Empty) => {}
-        }
-        match rayon::yield_now() {
-            Some(rayon::Yield::Executed) => {}
-            // Nothing queued: every chunk not arrived is being read on another thread.
-            Some(rayon::Yield::Idle) | None => return arrivals.recv().ok(),
-        }
-    }
-}
-
-/// A pool task's [`Arrival`], sent when the task ends, by its drop: a read that panicked
-/// still sends one (with no read), so that the delivering thread does not wait for it forever.
-struct Reply {
-    i: usize,
-    read: Option<Read>,
-    sent: std::sync::mpsc::Sender<Arrival>,
-}
-
-impl Drop for Reply {
-    fn drop(&mut self) {
-        // The receiver is gone only if the delivering thread has stopped already.
-        let _ = self.sent.send(Arrival { i: self.i, read: self.read.take() });
-    }
-}
-
-/// The chunks of a read, in their order, by how far each has got: submitted to the pool,
-/// arrived from it, merged. Chunks arrive in any order; they are merged in order.
-struct Window {
-    /// Chunks submitted (`0..submitted`) and merged (`0..merged`).
-    submitted: usize,
-    merged: usize,
-    /// Cost of the chunks submitted and not yet merged, bytes ([`chunk_cost`]).
-    cost: u64,
-    /// Chunk `merged + k` if it has arrived ahead of its turn.
-    early: std::collections::VecDeque<Option<Read>>,
-}
-
-impl Window {
-    fn new() -> Self {
-        Self { submitted: 0, merged: 0, cost: 0, early: std::collections::VecDeque::new() }
-    }
-
-    fn in_flight(&self) -> usize {
-        self.submitted - self.merged
-    }
-
-    fn submit(&mut self, cost: u64) {
-        self.submitted += 1;
-        self.cost = self.cost.saturating_add(cost);
-        self.early.push_back(None);
-    }
-
-    /// The next chunk to merge, waiting for it if it has not arrived; `None` if a read
-    /// panicked.
-    fn next_read(&mut self, arrivals: &std::sync::mpsc::Receiver<Arrival>) -> Option<Read> {
-        while self.early.front().is_some_and(Option::is_none) {
-            let arrival = next_arrival(arrivals)?;
-            let read = arrival.read?;
-            *self.early.get_mut(arrival.i - self.merged)? = Some(read);
-        }
-        let read = self.early.pop_front()??;
-        self.merged += 1;
-        self.cost = self.cost.saturating_sub(read.cost);
-        Some(read)
-    }
-}
-
-/// The chunks read and not yet wholly delivered, merged by log time.
+/// The chunks read and not yet wholly delivered, merged by log time across batches.
 ///
 /// Each chunk's messages come sorted, and chunks are added in the order of their first message,
 /// so a merge of them gives what a stable sort of all of them would: by log time, then chunk,
@@ -580,25 +508,31 @@ struct Merge {
 }
 
 impl Merge {
-    /// Adds a chunk, read or not, with its first message's log time in the index and its cost:
-    /// a warning for a chunk that could not be read.
-    fn add(&mut self, chunk: Read, path: &Path, to: &mut Deliver<'_>) {
-        let Read { start_ns, cost, result } = chunk;
-        match result {
-            // A chunk with no wanted message (its index listed none) is done with at once.
-            Ok((records, messages)) if messages.is_empty() => to.buffers.give(records),
-            Ok(chunk) => {
-                let c = self.held.len();
-                self.heads.push(std::cmp::Reverse((chunk.1[0].log_time_ns, c, 0)));
-                self.held.push(Some((chunk, cost)));
-                self.held_cost = self.held_cost.saturating_add(cost);
+    /// Adds a batch's chunks, each with its first message's log time in the index and its
+    /// cost, and a warning for each chunk that could not be read.
+    fn add(
+        &mut self,
+        batch: Vec<(u64, u64, Result<ReadChunk, McapDamage>)>,
+        path: &Path,
+        to: &mut Deliver<'_>,
+    ) {
+        for (start_ns, cost, result) in batch {
+            match result {
+                // A chunk with no wanted message (its index listed none) is done with at once.
+                Ok((records, messages)) if messages.is_empty() => to.buffers.give(records),
+                Ok(chunk) => {
+                    let c = self.held.len();
+                    self.heads.push(std::cmp::Reverse((chunk.1[0].log_time_ns, c, 0)));
+                    self.held.push(Some((chunk, cost)));
+                    self.held_cost = self.held_cost.saturating_add(cost);
+                }
+                Err(reason) => to.outcome.warnings.push(Warning {
+                    file: path.to_owned(),
+                    topic: None,
+                    time_s: Some(start_ns as f64 * 1e-9),
+                    message: format!("skipped a damaged chunk: {reason}"),
+                }),
             }
-            Err(reason) => to.outcome.warnings.push(Warning {
-                file: path.to_owned(),
-                topic: None,
-                time_s: Some(start_ns as f64 * 1e-9),
-                message: format!("skipped a damaged chunk: {reason}"),
-            }),
         }
     }
 
@@ -706,53 +640,48 @@ impl McapFile {
             })
             .collect();
         todo.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
-        let ahead = AHEAD_PER_THREAD * rayon::current_num_threads().max(2);
+        let groups = batches(&todo, 2 * rayon::current_num_threads().max(2));
+        let cost = |group: &[&ChunkIndex]| group.iter().map(|c| chunk_cost(c)).sum::<u64>();
         let buffers = ChunkBuffers::default();
+        let read_group = |group: &[&ChunkIndex]| -> Vec<(u64, u64, Result<ReadChunk, McapDamage>)> {
+            group
+                .par_iter()
+                .map(|c| {
+                    (c.message_start_time, chunk_cost(c), read_chunk(&file, self.size, c, wanted, &buffers))
+                })
+                .collect()
+        };
         let mut merge = Merge::default();
         let mut to = Deliver { info, buffers: &buffers, outcome, sink };
-        let (sent, arrivals) = std::sync::mpsc::channel::<Arrival>();
-        // Chunks are read on the pool, up to `ahead` of them and the budget ahead of the one
-        // to be merged next, and each is merged here as soon as it and those before it are
-        // read: the pool is not left waiting for a batch to be delivered, nor this thread for a
-        // whole batch to be read (batches of 2 × the threads, one read while the one before was
-        // delivered, kept the command at 1.3 of 2 cores; benches/README.md).
-        rayon::in_place_scope(|s| {
-            let mut window = Window::new();
-            while window.merged < todo.len() {
-                while let Some(&c) = todo.get(window.submitted) {
-                    let cost = chunk_cost(c);
-                    let fits =
-                        merge.held_cost.saturating_add(window.cost).saturating_add(cost) <= HELD_CHUNK_BYTES;
-                    // A chunk that does not fit beside the others is read alone.
-                    if window.in_flight() >= ahead
-                        || !(fits || (window.in_flight() == 0 && merge.held_cost == 0))
-                    {
-                        break;
-                    }
-                    let (i, sent, file, buffers) = (window.submitted, sent.clone(), &file, &buffers);
-                    let size = self.size;
-                    s.spawn(move |_| {
-                        let mut reply = Reply { i, read: None, sent };
-                        let result = read_chunk(file, size, c, wanted, buffers);
-                        reply.read = Some(Read { start_ns: c.message_start_time, cost, result });
-                    });
-                    window.submit(cost);
+        // Each batch is decompressed on the pool while what is final of those before it is
+        // delivered here, when the chunks held and the batch fit in the budget together.
+        let mut ready = groups.first().map(|g| read_group(g));
+        for i in 0..groups.len() {
+            merge.add(ready.take().unwrap_or_default(), &self.path, &mut to);
+            let mut next = None;
+            let next_group = groups.get(i + 1);
+            // No chunk after this batch has a message before its first message's log time.
+            let final_before = next_group.map(|g| g[0].message_start_time);
+            let overlap =
+                next_group.is_some_and(|g| merge.held_cost.saturating_add(cost(g)) <= HELD_CHUNK_BYTES);
+            rayon::in_place_scope(|s| {
+                if let Some(group) = next_group.filter(|_| overlap) {
+                    let (next, read_group) = (&mut next, &read_group);
+                    s.spawn(move |_| *next = Some(read_group(group)));
                 }
-                if window.in_flight() == 0 {
-                    // Nothing can be read beside the chunks still held (overlapping later
-                    // ones in time): they go now, in order among themselves.
+                merge.deliver(final_before, &mut to);
+            });
+            if let Some(group) = next_group.filter(|_| !overlap) {
+                // Chunks still held (overlapping later ones in time) and the next batch do not
+                // fit together: what is held goes now, in order among itself, as when a batch
+                // was the unit of the merge.
+                if merge.held_cost.saturating_add(cost(group)) > HELD_CHUNK_BYTES {
                     merge.deliver(None, &mut to);
-                    continue;
                 }
-                let Some(read) = window.next_read(&arrivals) else {
-                    // A chunk's read panicked: the scope's end re-raises it.
-                    return;
-                };
-                merge.add(read, &self.path, &mut to);
-                // No chunk after this one has a message before its first message's log time.
-                merge.deliver(todo.get(window.merged).map(|c| c.message_start_time), &mut to);
+                next = Some(read_group(group));
             }
-        });
+            ready = next;
+        }
         merge.deliver(None, &mut to);
         Ok(())
     }
