@@ -220,8 +220,14 @@ pub struct RecordingRow {
     /// The version of this tool that wrote the row.
     pub tool_version: String,
     /// The row (`status` `ok`), or why the recording could not be analysed (`error`).
-    pub outcome: Result<Row, String>,
+    pub outcome: Result<Row, Unanalysed>,
 }
+
+/// Why a recording of a batch could not be analysed: the text of its row's `error` column. A
+/// shard's Parquet keeps only the text, so a row read back has nothing more to give.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct Unanalysed(pub String);
 
 /// The rows, and the recordings skipped.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]

@@ -37,7 +37,7 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader as _, SerializedFileReader};
 
-use super::{Fingerprint, RecordingRow, Row};
+use super::{Fingerprint, RecordingRow, Row, Unanalysed};
 use crate::analysis::Analysis;
 use crate::vitals::{Stage, registry};
 
@@ -345,7 +345,7 @@ pub fn recordings_batch(rows: &[RecordingRow]) -> Result<RecordBatch, arrow_sche
         text(&|r| r.tool_version.clone()),
         text(&|r| if r.outcome.is_ok() { "ok" } else { "error" }.to_owned()),
         Arc::new(StringArray::from(
-            rows.iter().map(|r| r.outcome.as_ref().err().cloned()).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.outcome.as_ref().err().map(|e| e.0.clone())).collect::<Vec<_>>(),
         )),
         text(&|r| r.label.clone()),
         Arc::new(BooleanArray::from(oks.iter().map(|r| r.as_ref().map(|r| r.reached)).collect::<Vec<_>>())),
@@ -447,7 +447,9 @@ pub fn read_recordings(path: &Path) -> Result<Vec<RecordingRow>, TableError> {
                         warnings: need_u(warnings, "warnings")?,
                     })
                 }
-                "error" => Err(if error.is_null(k) { String::new() } else { error.value(k).to_owned() }),
+                "error" => {
+                    Err(Unanalysed(if error.is_null(k) { String::new() } else { error.value(k).to_owned() }))
+                }
                 other => {
                     return Err(TableError::Format {
                         path: path.to_owned(),
@@ -514,7 +516,7 @@ mod tests {
             path: "exp/bad.mcap".into(),
             label: "exp".into(),
             fingerprint: Fingerprint::default(),
-            outcome: Err("not a recording".into()),
+            outcome: Err(Unanalysed("not a recording".into())),
             ..base.clone()
         };
         vec![base, error]

@@ -176,7 +176,7 @@ pub fn reduce(dir: &Path) -> Result<Reduced, ReduceError> {
     for r in &rows {
         match &r.outcome {
             Ok(row) => result.rows.push(row.clone()),
-            Err(reason) => result.failures.push(Failure { file: r.path.clone(), reason: reason.clone() }),
+            Err(reason) => result.failures.push(Failure { file: r.path.clone(), reason: reason.0.clone() }),
         }
     }
     let profile_source = rows.first().map(|r| r.profile_source.clone()).unwrap_or_default();

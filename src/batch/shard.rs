@@ -30,7 +30,9 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::parquet::{self, PART};
-use super::{BatchError, BatchOptions, Failure, Fingerprint, RecordingRow, Row, analyze_one, label};
+use super::{
+    BatchError, BatchOptions, Failure, Fingerprint, RecordingRow, Row, Unanalysed, analyze_one, label,
+};
 use crate::profile::Profile;
 
 /// FNV-1a, 64 bits: a fixed, unseeded hash (see the module's documentation for why).
@@ -349,7 +351,7 @@ pub struct ShardReport {
 impl ShardReport {
     /// The `error` rows.
     pub fn errors(&self) -> impl Iterator<Item = (&Path, &str)> {
-        self.rows.iter().filter_map(|r| r.outcome.as_ref().err().map(|e| (r.path.as_path(), e.as_str())))
+        self.rows.iter().filter_map(|r| r.outcome.as_ref().err().map(|e| (r.path.as_path(), e.0.as_str())))
     }
 }
 
@@ -362,7 +364,7 @@ impl ShardReport {
 pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardReport, BatchError> {
     let profile_hash = profile_hash(job.profile);
     let mine = select(job.recordings, job.shard);
-    let row_of = |l: &Listed, fingerprint: Fingerprint, outcome: Result<Row, String>| RecordingRow {
+    let row_of = |l: &Listed, fingerprint: Fingerprint, outcome: Result<Row, Unanalysed>| RecordingRow {
         id: l.id.clone(),
         index: l.index,
         path: l.path.clone(),
@@ -393,13 +395,13 @@ pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardRe
             // A file that is not there has no fingerprint; its row says why it was not read.
             let fingerprint = Fingerprint::of(&l.path).unwrap_or_default();
             if let Some(mut row) = reused(l, &fingerprint) {
-                let rec = row_of(l, fingerprint, Err(String::new()));
+                let rec = row_of(l, fingerprint, Err(Unanalysed(String::new())));
                 row.file = rec.path.clone();
                 row.label = rec.label.clone();
                 return Ok((RecordingRow { outcome: Ok(row), ..rec }, false));
             }
             let outcome = analyze_one(&l.path, job.profile, &|file, _info, analysis| {
-                let rec = row_of(l, fingerprint, Err(String::new()));
+                let rec = row_of(l, fingerprint, Err(Unanalysed(String::new())));
                 let row = Row::new(file, rec.label.clone(), &analysis);
                 parquet::write_ticks(&ticks, &analysis, &rec, &row)?;
                 Ok::<_, BatchError>(RecordingRow { outcome: Ok(row), ..rec })
@@ -411,7 +413,7 @@ pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardRe
                     // Ticks left from an earlier, readable version of the file would be
                     // stale: the table holds no ticks for an `error` row.
                     remove_ticks(&ticks)?;
-                    Ok((row_of(l, fingerprint, Err(reason)), true))
+                    Ok((row_of(l, fingerprint, Err(Unanalysed(reason))), true))
                 }
             }
         })

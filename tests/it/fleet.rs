@@ -280,7 +280,7 @@ fn unreadable_and_missing_recordings_of_a_manifest_become_error_rows() {
     assert_eq!(good.path, Path::new("lists/../data/good/a.mcap"));
     assert_eq!(good.id, shard::recording_id(Path::new("../data/good/a.mcap")), "the id is the line's hash");
     assert!(good.outcome.as_ref().is_ok_and(|r| r.reached));
-    let reason = |name: &str| by_name(name).outcome.clone().expect_err(name);
+    let reason = |name: &str| by_name(name).outcome.clone().expect_err(name).0;
     assert!(reason("garbage.mcap").contains("MCAP"), "{}", reason("garbage.mcap"));
     assert!(reason("empty.bag").contains("empty"), "{}", reason("empty.bag"));
     assert!(!reason("gone.mcap").is_empty());
