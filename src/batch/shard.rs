@@ -395,10 +395,9 @@ pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardRe
             // A file that is not there has no fingerprint; its row says why it was not read.
             let fingerprint = Fingerprint::of(&l.path).unwrap_or_default();
             if let Some(mut row) = reused(l, &fingerprint) {
-                let rec = row_of(l, fingerprint, Err(Unanalysed(String::new())));
-                row.file = rec.path.clone();
-                row.label = rec.label.clone();
-                return Ok((RecordingRow { outcome: Ok(row), ..rec }, false));
+                row.file = l.path.clone();
+                row.label = label(&l.path, job.options.label_depth);
+                return Ok((row_of(l, fingerprint, Ok(row)), false));
             }
             let outcome = analyze_one(&l.path, job.profile, &|file, _info, analysis| {
                 let rec = row_of(l, fingerprint, Err(Unanalysed(String::new())));
