@@ -329,34 +329,65 @@ pub fn range_image_variance(scan: &Scan) -> Option<f64> {
     let ranges = &scan.ranges;
     let (side, rows) = range_image_shape(ranges.len());
     let scale = RANGE_IMAGE_GREY_MAX / (rmax - rmin);
-    let grey = |k: usize| {
-        let r = ranges[k] as f64;
-        (r.is_finite() && r >= rmin && r <= rmax).then_some((r - rmin) * scale)
+    let grey = |r: f32| {
+        let r = r as f64;
+        if r.is_finite() && r >= rmin && r <= rmax { (r - rmin) * scale } else { f64::NAN }
     };
-    let mut total = 0.0;
-    let mut windows = 0usize;
-    for i in 1..rows.saturating_sub(1) {
-        for j in 1..side.saturating_sub(1) {
-            // The window's last pixel lies past the last beam, and so do those of the rest of
-            // this row's windows.
-            if (i + 1) * side + j + 1 >= ranges.len() {
-                break;
+    GREYS.with_borrow_mut(|greys| {
+        // Each beam's grey once, where every window it is in read it again (nine times), for
+        // three rows at a time (O(√beams) memory, whatever the scan); NaN marks an invalid
+        // return or a pixel past the last beam. A valid grey is finite (0 ..= 255), so a
+        // window's response is NaN exactly when it holds an invalid return, and otherwise the
+        // same sum, in the same order, as the window read beam by beam
+        // (`range_image_variance_by_window` in the tests holds it to that, to the bit).
+        greys.clear();
+        greys.shrink_to(KEPT_GREYS);
+        greys.resize(3 * side, f64::NAN);
+        let fill = |greys: &mut [f64], row: usize| {
+            let slot = &mut greys[(row % 3) * side..][..side];
+            let beams = ranges.get(row * side..).unwrap_or_default();
+            for (c, g) in slot.iter_mut().enumerate() {
+                *g = beams.get(c).map_or(f64::NAN, |&r| grey(r));
             }
-            let response = (0..3).try_fold(0.0, |acc, a| {
-                (0..3).try_fold(acc, |acc, b| {
-                    Some(acc + MASK[a][b] as f64 * grey((i + a - 1) * side + j + b - 1)?)
-                })
-            });
-            if let Some(response) = response {
-                total += f64::abs(response);
-                windows += 1;
+        };
+        let mut total = 0.0;
+        let mut windows = 0usize;
+        if rows >= 3 {
+            fill(greys, 0);
+            fill(greys, 1);
+        }
+        for i in 1..rows.saturating_sub(1) {
+            fill(greys, i + 1);
+            // The window's last pixel lies past the last beam from this column on: `last` is
+            // the first column whose window does not fit.
+            let last = ranges.len().saturating_sub((i + 1) * side + 1).min(side.saturating_sub(1));
+            for j in 1..last {
+                let mut response = 0.0;
+                for (a, mask_row) in MASK.iter().enumerate() {
+                    let row = &greys[((i + a - 1) % 3) * side + j - 1..][..3];
+                    for (&m, &g) in mask_row.iter().zip(row) {
+                        response += m as f64 * g;
+                    }
+                }
+                if !response.is_nan() {
+                    total += f64::abs(response);
+                    windows += 1;
+                }
             }
         }
-    }
-    (windows > 0).then(|| {
-        let sigma = (std::f64::consts::PI / 2.0).sqrt() / (6.0 * windows as f64) * total;
-        sigma * sigma
+        (windows > 0).then(|| {
+            let sigma = (std::f64::consts::PI / 2.0).sqrt() / (6.0 * windows as f64) * total;
+            sigma * sigma
+        })
     })
+}
+
+/// What the grey rows keep between scans, entries: a hostile scan's are not kept for the rest of
+/// the thread's life.
+const KEPT_GREYS: usize = 1 << 16;
+
+thread_local! {
+    static GREYS: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Vital for LaserNoise {
@@ -589,7 +620,49 @@ mod tests {
             if let (Some(f), Some(d)) = (fast, dense) {
                 prop_assert!((f - d).abs() <= 1e-12 * d.max(1.0), "{} vs {}", f, d);
             }
+            prop_assert_eq!(fast.map(f64::to_bits), range_image_variance_by_window(&s).map(f64::to_bits));
         }
+    }
+
+    /// The range image's σ² as it was computed before issue 25's last change: each window read
+    /// beam by beam, a beam's grey computed in every window that holds it. The form kept must
+    /// give its value to the bit.
+    fn range_image_variance_by_window(scan: &Scan) -> Option<f64> {
+        let (rmin, rmax) = (scan.range_min as f64, scan.range_max as f64);
+        if !(rmin.is_finite() && rmax.is_finite() && rmin < rmax) {
+            return None;
+        }
+        let ranges = &scan.ranges;
+        let (side, rows) = range_image_shape(ranges.len());
+        let scale = RANGE_IMAGE_GREY_MAX / (rmax - rmin);
+        let grey = |k: usize| {
+            let r = ranges[k] as f64;
+            (r.is_finite() && r >= rmin && r <= rmax).then_some((r - rmin) * scale)
+        };
+        let mut total = 0.0;
+        let mut windows = 0usize;
+        for i in 1..rows.saturating_sub(1) {
+            for j in 1..side.saturating_sub(1) {
+                // The window's last pixel lies past the last beam, and so do those of the rest of
+                // this row's windows.
+                if (i + 1) * side + j + 1 >= ranges.len() {
+                    break;
+                }
+                let response = (0..3).try_fold(0.0, |acc, a| {
+                    (0..3).try_fold(acc, |acc, b| {
+                        Some(acc + MASK[a][b] as f64 * grey((i + a - 1) * side + j + b - 1)?)
+                    })
+                });
+                if let Some(response) = response {
+                    total += f64::abs(response);
+                    windows += 1;
+                }
+            }
+        }
+        (windows > 0).then(|| {
+            let sigma = (std::f64::consts::PI / 2.0).sqrt() / (6.0 * windows as f64) * total;
+            sigma * sigma
+        })
     }
 
     /// The range image's σ² computed the long way: the image built as a grid (a pixel past the
