@@ -60,12 +60,38 @@ pub fn combine(mode: Combine, observed: impl Iterator<Item = (f64, f64)>) -> Opt
 
 /// P·log_b P, with 0·log 0 = 0.
 pub fn entropy_term(p: f64, log_base: f64) -> f64 {
-    if p <= 0.0 { 0.0 } else { p * p.log(log_base) }
+    EntropyTerm::new(log_base).of(p)
+}
+
+/// [`entropy_term`] in base b with ln b taken once, for a series of P: `f64::log(p, b)` is
+/// ln p / ln b, and taking ln b once per series, not once per term, halves the logarithms and
+/// leaves every term's bits as they were (a test holds it to `p * p.log(b)`).
+#[derive(Debug, Clone, Copy)]
+pub struct EntropyTerm {
+    ln_base: f64,
+}
+
+impl EntropyTerm {
+    /// The term in base `log_base`.
+    pub fn new(log_base: f64) -> Self {
+        Self { ln_base: log_base.ln() }
+    }
+
+    /// P·log_b P, with 0·log 0 = 0.
+    pub fn of(self, p: f64) -> f64 {
+        if p <= 0.0 { 0.0 } else { p * (p.ln() / self.ln_base) }
+    }
+
+    /// Each tick's term, `None` where P is: what [`WindowSum::push`] sums for the health, each
+    /// term computed once rather than on entering and again on leaving the window.
+    pub fn series(self, p: &[Option<f64>]) -> Vec<Option<f64>> {
+        p.iter().map(|p| p.map(|p| self.of(p))).collect()
+    }
 }
 
 /// H(k) over the last `window` ticks, defined once each of them has a P(suffering).
 pub fn health(p_suffering: &[Option<f64>], window: usize, log_base: f64) -> Vec<Option<f64>> {
-    window_sums(p_suffering, window, |p| entropy_term(p, log_base))
+    window_sums(&EntropyTerm::new(log_base).series(p_suffering), window, |t| t)
 }
 
 /// Σ term(p) over the last `window` ticks, defined once each of them has a value: the health's
@@ -273,6 +299,26 @@ mod tests {
         assert_eq!(combine(Combine::Max, ps.into_iter()), Some(0.6));
         assert!((combine(Combine::NoisyOr, ps.into_iter()).unwrap() - (1.0 - 0.8 * 0.4)).abs() < 1e-12);
         assert_eq!(combine(Combine::Mean, std::iter::empty()), None);
+    }
+
+    #[test]
+    fn the_entropy_term_with_ln_b_taken_once_is_p_log_b_p_to_the_bit() {
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for base in [std::f64::consts::E, 2.0, 10.0, 1.5, 0.5, 100.0] {
+            for _ in 0..10_000 {
+                let p = next();
+                assert_eq!(entropy_term(p, base).to_bits(), (p * p.log(base)).to_bits(), "p {p} base {base}");
+            }
+            for p in [1e-300, 5e-324, 1.0 - f64::EPSILON, 1.0, 0.5] {
+                assert_eq!(entropy_term(p, base).to_bits(), (p * p.log(base)).to_bits(), "p {p} base {base}");
+            }
+        }
     }
 
     #[test]

@@ -36,7 +36,7 @@ use crate::health::{self, AdverseEvent, AlarmRule, WindowSum};
 use crate::inputs::Ticks;
 use crate::profile::Profile;
 use crate::settings::HealthSettings;
-use crate::vitals::{Context, Stage, Vital, registry};
+use crate::vitals::{Stage, Vital, registry};
 pub use end::End;
 use end::{EndRule, EndSearch};
 use keys::{CombineKey, EventsKey, HealthKey, StageKey};
@@ -113,6 +113,8 @@ pub struct Analysis {
     warm_start: Option<usize>,
     /// P(suffering) from the end of the warm-up on: what the health is taken over.
     p_complete: Vec<Option<f64>>,
+    /// Each tick's entropy term P·log_b P of `p_complete`, what the health's window sums.
+    health_terms: Vec<Option<f64>>,
     window_mean_p: Vec<Option<f64>>,
     alarms: Vec<Option<AlarmRule>>,
     health_key: Option<HealthKey>,
@@ -165,6 +167,7 @@ impl Analysis {
             p_suffering: Vec::new(),
             warm_start: None,
             p_complete: Vec::new(),
+            health_terms: Vec::new(),
             window_mean_p: Vec::new(),
             alarms: Vec::new(),
             health_key: None,
@@ -225,7 +228,7 @@ impl Analysis {
                 match stage {
                     Stage::Signal => s.signal = vital.signal(&ctx, ticks),
                     Stage::Event => s.event = vital.event(&ctx, &s.signal),
-                    Stage::Probability => s.p = p_of(*vital, &ctx, &s.event),
+                    Stage::Probability => s.p = vital.p_series(&ctx, &s.event),
                 }
                 cache.keys[slot] = Some(key);
             }
@@ -249,10 +252,8 @@ impl Analysis {
             // As `health::health` and `health::window_mean` compute them, keeping the sums'
             // state for `extend`.
             let (mut hs, mut ms) = (WindowSum::new(h.window), WindowSum::new(h.window));
-            let base = h.log_base;
-            self.health = (0..ticks.len())
-                .map(|k| hs.push(&self.p_complete, k, |p| health::entropy_term(p, base)))
-                .collect();
+            self.health_terms = health::EntropyTerm::new(h.log_base).series(&self.p_complete);
+            self.health = (0..ticks.len()).map(|k| hs.push(&self.health_terms, k, |t| t)).collect();
             let w = h.window.max(1) as f64;
             self.window_mean_p =
                 (0..ticks.len()).map(|k| ms.push(&self.p_complete, k, |v| v).map(|s| s / w)).collect();
@@ -344,7 +345,7 @@ impl Analysis {
             s.event.extend(new);
             s.event.resize(n, None);
             s.p.truncate(from);
-            s.p.extend(p_of(*vital, &ctx, &s.event[from..]));
+            s.p.extend(vital.p_series(&ctx, &s.event[from..]));
         }
         let members = members(&self.vitals, &self.observability, &profile);
         if self.warm_start.is_none() {
@@ -352,11 +353,12 @@ impl Analysis {
         }
         let h = &profile.health;
         let w = h.window.max(1) as f64;
+        let term = health::EntropyTerm::new(h.log_base);
         for k in from..n {
             self.p_suffering.push(combined_at(h.combine, &members, k));
             self.p_complete.push(health::after_warm_up_at(&self.p_suffering, self.warm_start, k));
-            let base = h.log_base;
-            self.health.push(self.health_sum.push(&self.p_complete, k, |p| health::entropy_term(p, base)));
+            self.health_terms.push(self.p_complete[k].map(|p| term.of(p)));
+            self.health.push(self.health_sum.push(&self.health_terms, k, |t| t));
             self.window_mean_p.push(self.mean_sum.push(&self.p_complete, k, |v| v).map(|s| s / w));
         }
         let old_n = self.end.ticks;
@@ -604,13 +606,6 @@ fn takes_part(profile: &Profile, observability: &[Observability], id: &str, i: u
 /// `members` with their P series cut to the first `n` ticks.
 fn cut_at<'a>(members: &[health::Member<'a>], n: usize) -> Vec<health::Member<'a>> {
     members.iter().map(|(id, w, p)| (*id, *w, &p[..n])).collect()
-}
-
-/// Stage 3 of `vital` over `events`: P(suffering | event), `None` where there is no event or
-/// the curve gives no finite P. The same map for a whole series and for the ticks a live
-/// analysis adds.
-fn p_of(vital: &dyn Vital, ctx: &Context<'_>, events: &[Option<f64>]) -> Vec<Option<f64>> {
-    events.iter().map(|e| e.map(|e| vital.p_suffering(ctx, e)).filter(|p| p.is_finite())).collect()
 }
 
 /// P(suffering) at tick `k`: the members' P there, combined by `mode`.

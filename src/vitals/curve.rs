@@ -50,13 +50,41 @@ pub fn gaussian(e: f64, sigma1: f64, sigma2: f64) -> f64 {
     if p.is_nan() { 1.0 } else { p.clamp(0.0, 1.0) }
 }
 
+/// A [`Curve`] with its constants read from a [`Context`]: P of a series of events without a
+/// lookup of the constants by key for each event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Resolved {
+    /// [`logistic`] with steepness a and half point b.
+    Logistic(f64, f64),
+    /// [`gaussian`] with σ₁ and σ₂.
+    Gaussian(f64, f64),
+    /// The ramp with its gain.
+    Ramp(f64),
+}
+
+impl Resolved {
+    /// P(suffering | `e`).
+    pub fn p(self, e: f64) -> f64 {
+        match self {
+            Self::Logistic(a, b) => logistic(e, a, b),
+            Self::Gaussian(sigma1, sigma2) => gaussian(e, sigma1, sigma2),
+            Self::Ramp(gain) => (gain * e).clamp(0.0, 1.0),
+        }
+    }
+}
+
 impl Curve {
     /// P(suffering | `e`) under the constants in `ctx`.
     pub fn p(self, ctx: &Context<'_>, e: f64) -> f64 {
+        self.resolve(ctx).p(e)
+    }
+
+    /// The curve with its constants read from `ctx`, for many events.
+    pub fn resolve(self, ctx: &Context<'_>) -> Resolved {
         match self {
-            Self::Logistic { a, b } => logistic(e, ctx.param(a), ctx.param(b)),
-            Self::Gaussian { sigma1, sigma2 } => gaussian(e, ctx.param(sigma1), ctx.param(sigma2)),
-            Self::Ramp { gain } => (ctx.param(gain) * e).clamp(0.0, 1.0),
+            Self::Logistic { a, b } => Resolved::Logistic(ctx.param(a), ctx.param(b)),
+            Self::Gaussian { sigma1, sigma2 } => Resolved::Gaussian(ctx.param(sigma1), ctx.param(sigma2)),
+            Self::Ramp { gain } => Resolved::Ramp(ctx.param(gain)),
         }
     }
 

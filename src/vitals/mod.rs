@@ -21,7 +21,7 @@ mod localisation;
 mod threshold;
 mod velocity;
 
-pub use curve::{Curve, gaussian, logistic};
+pub use curve::{Curve, Resolved, gaussian, logistic};
 pub use goal_progress::GoalProgress;
 pub use jerk::Jerk;
 pub use laser_noise::{
@@ -289,6 +289,8 @@ pub fn event_is_signal(signal: &[Option<f64>], earlier: &[Option<f64>]) -> Vec<O
 ///   is theirs and the [`Global`]s they list in [`globals`](Vital::globals).
 /// - [`p_suffering`](Vital::p_suffering) maps one event value to a probability in [0, 1], reading
 ///   only [`Stage::Probability`] parameters; it is also what the tuning panel draws as a curve.
+///   [`p_series`](Vital::p_series), what the analysis calls, gives the same P for each event of a
+///   series.
 /// - None of them panics on any finite or non-finite input; a non-finite result is `None`.
 pub trait Vital: Sync {
     /// Stable id: the profile key, the CSV column prefix, the Rerun entity name.
@@ -355,6 +357,15 @@ pub trait Vital: Sync {
     /// Stage 3: P(suffering | event), by its [`curve`](Vital::curve).
     fn p_suffering(&self, ctx: &Context<'_>, event: f64) -> f64 {
         self.curve().p(ctx, event)
+    }
+
+    /// Stage 3 over a series of events, what the analysis computes: P(suffering | event) of
+    /// each, `None` where there is no event or no finite P. By default the curve's, with its
+    /// constants read once for the series rather than by key for every event; a vital that
+    /// overrides [`p_suffering`](Vital::p_suffering) overrides this too, with the same values.
+    fn p_series(&self, ctx: &Context<'_>, events: &[Option<f64>]) -> Vec<Option<f64>> {
+        let curve = self.curve().resolve(ctx);
+        events.iter().map(|e| e.map(|e| curve.p(e)).filter(|p| p.is_finite())).collect()
     }
 }
 
@@ -423,6 +434,10 @@ mod tests {
             let event = vital.event(&ctx, &signal);
             let p: Vec<Option<f64>> = event.iter().map(|e| e.map(|e| vital.p_suffering(&ctx, e))).collect();
             assert_eq!(p.len(), ticks.len(), "{}", vital.id());
+            // The series the analysis takes is the per-event P, to the bit.
+            let bits = |p: &[Option<f64>]| p.iter().map(|p| p.map(f64::to_bits)).collect::<Vec<_>>();
+            let finite: Vec<Option<f64>> = p.iter().map(|p| p.filter(|p| p.is_finite())).collect();
+            assert_eq!(bits(&vital.p_series(&ctx, &event)), bits(&finite), "{}", vital.id());
             for spec in vital.params() {
                 assert!(!ctx.param(spec.key).is_nan(), "{}.{}", vital.id(), spec.key);
             }
