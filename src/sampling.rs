@@ -16,8 +16,10 @@
 //! geometry), the bytes of its ranges are copied into a reused buffer (the message borrows the
 //! reader's chunk), and they are decoded when a tick takes the scan. An undecodable scan is
 //! therefore reported when it arrives, whether or not a tick would have taken it, exactly as when
-//! every scan was decoded, and the scan held before it stays held. The other inputs are small
-//! and decoded on arrival.
+//! every scan was decoded, and the scan held before it stays held. Odometry comes at 20 Hz or
+//! more and most of it is replaced before a tick takes it too: it is checked on arrival
+//! ([`messages::decode_odometry`]) and its heading, the costly part (an Euler angle from the
+//! orientation), taken when a tick takes it. The other inputs are small and decoded on arrival.
 //!
 //! Over 600 lines: the sampler is one pass over the recording's messages onto the tick grid,
 //! with the rules for each role's message beside the pass that applies them.
@@ -26,10 +28,10 @@ use std::collections::HashMap;
 
 use crate::inputs::{Input, InputStatus, Ticks};
 use crate::profile::Profile;
-use crate::recording::messages::{Endian, LocatedScan};
+use crate::recording::messages::{Endian, LocatedScan, PlanarPose};
 use crate::recording::{
-    Decoded, Encoding, Pose2, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Scan, Topic,
-    Warning, messages,
+    Decoded, Encoding, RawMessage, Recording, RecordingError, RecordingInfo, RosType, Scan, Topic, Warning,
+    messages,
 };
 
 /// Most ticks a grid may have: 2^20, twelve days at 1 Hz. A longer grid is far more often a log
@@ -157,10 +159,12 @@ struct Mapped {
     last_time: Option<u64>,
 }
 
-/// A message as it arrives: decoded, or for a scan, checked and located (see the module doc).
+/// A message as it arrives: decoded, or for a scan, checked and located, or for odometry,
+/// checked with its heading left for the tick that takes it (see the module doc).
 enum Arrived<'a> {
     Decoded(Decoded),
     Scan(LocatedScan<'a>),
+    Odometry(PlanarPose),
 }
 
 /// What became of one message offered to the sampler.
@@ -190,8 +194,9 @@ struct Sampler<'p> {
     /// goal re-clicked 1 cm away, or re-sent), which neither restarts T_comp's search nor
     /// starts a new lag for goal progress.
     goal_tolerance_m: f64,
-    ekf: Option<Pose2>,
-    raw: Option<Pose2>,
+    /// The odometry held, its heading taken when a tick takes it (see the module doc).
+    ekf: Option<PlanarPose>,
+    raw: Option<PlanarPose>,
     goal: Option<[f64; 2]>,
     /// The latest scan, checked but not decoded, not yet held by a tick.
     pending_scan: PendingScan,
@@ -272,8 +277,8 @@ impl<'p> Sampler<'p> {
             }
         }
         ticks.silent.push(silent);
-        ticks.ekf.push(self.ekf);
-        ticks.raw.push(self.raw);
+        ticks.ekf.push(self.ekf.as_ref().map(PlanarPose::pose2));
+        ticks.raw.push(self.raw.as_ref().map(PlanarPose::pose2));
         ticks.goal.push(self.goal.or(self.fixed_goal));
         if let Some(scan) = self.pending_scan.take() {
             ticks.scans.push(scan);
@@ -304,10 +309,10 @@ impl<'p> Sampler<'p> {
         let roles = &mapped.roles;
         let Some(first) = roles.first() else { return Outcome::Used };
         // A scan is checked now and its ranges decoded when a tick takes it (see the module doc).
-        let arrived = if first.ty == RosType::LaserScan {
-            messages::locate_scan(first.encoding, msg.data).map(Arrived::Scan)
-        } else {
-            messages::decode(first.ty, first.encoding, msg.data).map(Arrived::Decoded)
+        let arrived = match first.ty {
+            RosType::LaserScan => messages::locate_scan(first.encoding, msg.data).map(Arrived::Scan),
+            RosType::Odometry => messages::decode_odometry(first.encoding, msg.data).map(Arrived::Odometry),
+            ty => messages::decode(ty, first.encoding, msg.data).map(Arrived::Decoded),
         };
         let decoded = match arrived {
             Ok(d) => d,
@@ -336,8 +341,8 @@ impl<'p> Sampler<'p> {
             let heard = self.heard[role.input.index()].get_or_insert((t, t, 0));
             *heard = (heard.0, t, heard.2 + 1);
             match (&role.input, &decoded) {
-                (Input::EkfOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.ekf = Some(*p),
-                (Input::RawOdometry, Arrived::Decoded(Decoded::Odometry(p))) => self.raw = Some(*p),
+                (Input::EkfOdometry, Arrived::Odometry(p)) => self.ekf = Some(*p),
+                (Input::RawOdometry, Arrived::Odometry(p)) => self.raw = Some(*p),
                 (Input::Imu, Arrived::Decoded(Decoded::Imu { accel_z_m_per_s2 })) => {
                     ticks.imu_accel_z.push((t, *accel_z_m_per_s2))
                 }

@@ -30,6 +30,16 @@ pub fn decode(data: &[u8]) {
     let Some((&selector, payload)) = data.split_first() else { return };
     let ty = TYPES[usize::from(selector % 5)];
     let encoding = if (selector / 5) % 2 == 0 { Encoding::Cdr } else { Encoding::Ros1 };
+    if ty == RosType::Odometry {
+        // What the sampler holds, and the heading it takes at a tick, are decode's.
+        let lazy = messages::decode_odometry(encoding, payload).map(|p| p.pose2());
+        let whole = messages::decode(ty, encoding, payload);
+        match (&lazy, &whole) {
+            (Ok(a), Ok(Decoded::Odometry(b))) => assert_eq!(a, b),
+            (Err(a), Err(b)) => assert_eq!(a, b),
+            _ => panic!("{lazy:?} against {whole:?}"),
+        }
+    }
     match messages::decode(ty, encoding, payload) {
         Ok(Decoded::Odometry(p) | Decoded::Pose(p)) => {
             assert!(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite(), "{p:?}");

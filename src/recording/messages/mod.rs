@@ -343,18 +343,63 @@ pub struct PoseWithCovarianceStamped<H> {
     pub pose: PoseWithCovariance,
 }
 
-fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
-    let p = Pose2 { x: pose.position.x, y: pose.position.y, yaw: pose.orientation.yaw() };
-    if p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite() {
-        Ok(p)
+/// A planar pose whose heading is not yet taken from its orientation: what the sampler holds of
+/// each odometry message until a tick takes it (at the paper's 1 Hz with odometry at 20 Hz,
+/// nineteen in twenty are replaced first, and the heading is the costly part of a pose).
+#[derive(Debug, Clone, Copy)]
+pub struct PlanarPose {
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// The orientation, every component finite.
+    pub orientation: Quaternion,
+}
+
+impl PlanarPose {
+    /// The pose in the plane: the heading is [`Quaternion::yaw`], finite for every finite
+    /// orientation (the zero quaternion, which a ROS 1 message that never set its orientation
+    /// holds, reads as heading 0, as nalgebra normalises it).
+    pub fn pose2(&self) -> Pose2 {
+        Pose2 { x: self.x, y: self.y, yaw: self.orientation.yaw() }
+    }
+}
+
+/// The planar part of a pose, checked: its x and y and every component of its orientation
+/// finite. (An orientation with a NaN in it was once read as heading 0, which nalgebra's Euler
+/// angles give it; a heading made up is not one the message holds.)
+fn planar_pose(pose: &Pose, what: &'static str) -> Result<PlanarPose, DecodeError> {
+    let o = pose.orientation;
+    if [pose.position.x, pose.position.y, o.x, o.y, o.z, o.w].iter().all(|v| v.is_finite()) {
+        Ok(PlanarPose { x: pose.position.x, y: pose.position.y, orientation: o })
     } else {
         Err(DecodeError::NonFinite(what))
     }
 }
 
+fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
+    let p = planar_pose(pose, what)?.pose2();
+    if p.yaw.is_finite() { Ok(p) } else { Err(DecodeError::NonFinite(what)) }
+}
+
 /// Decodes one payload of type `ty` in `encoding`, reduced to what the engine keeps.
 pub fn decode(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<Decoded, DecodeError> {
     dispatch!(encoding, data, |W| reduce::<W>(ty, data))
+}
+
+/// A `nav_msgs/Odometry` payload's planar pose, checked as [`decode`] checks it but with its
+/// heading not yet computed: [`decode`] of the payload fails exactly where this does and gives
+/// [`PlanarPose::pose2`] of it otherwise.
+pub fn decode_odometry(encoding: Encoding, data: &[u8]) -> Result<PlanarPose, DecodeError> {
+    dispatch!(encoding, data, |W| odometry_pose::<W>(data))
+}
+
+fn odometry_pose<W: Wire>(body: &[u8]) -> Result<PlanarPose, DecodeError> {
+    const POSE: usize = 7;
+    const COV: usize = 36;
+    let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
+    let get = float64_block::<W>(body, used, POSE + COV + 6 + COV)?;
+    planar_pose(&pose_block(get), "pose")
 }
 
 /// The pose variance of a `nav_msgs/Odometry` payload: var(x) + var(y) + var(yaw), the
@@ -561,13 +606,17 @@ fn float64_block<W: Wire>(
     Ok(move |i: usize| <W::Order as byteorder::ByteOrder>::read_f64(&block[8 * i..]))
 }
 
-/// A planar pose from a `geometry_msgs/Pose` block (position x, y, z; orientation x, y, z, w).
-fn pose_from(get: impl Fn(usize) -> f64, what: &'static str) -> Result<Pose2, DecodeError> {
-    let pose = Pose {
+/// A `geometry_msgs/Pose` from its block (position x, y, z; orientation x, y, z, w).
+fn pose_block(get: impl Fn(usize) -> f64) -> Pose {
+    Pose {
         position: Vector3 { x: get(0), y: get(1), z: get(2) },
         orientation: Quaternion { x: get(3), y: get(4), z: get(5), w: get(6) },
-    };
-    planar(&pose, what)
+    }
+}
+
+/// A planar pose from a `geometry_msgs/Pose` block.
+fn pose_from(get: impl Fn(usize) -> f64, what: &'static str) -> Result<Pose2, DecodeError> {
+    planar(&pose_block(get), what)
 }
 
 fn locate<W: Wire>(body: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
@@ -604,9 +653,8 @@ fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
     const COV: usize = 36;
     match ty {
         RosType::Odometry => {
-            let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
-            let get = float64_block::<W>(body, used, POSE + COV + 6 + COV)?;
-            Ok(Decoded::Odometry(pose_from(get, "pose")?))
+            let p = odometry_pose::<W>(body)?.pose2();
+            if p.yaw.is_finite() { Ok(Decoded::Odometry(p)) } else { Err(DecodeError::NonFinite("pose")) }
         }
         RosType::Imu => {
             let (_, used): (W::Header, usize) = W::read_prefix(body)?;

@@ -60,6 +60,71 @@ fn an_absurd_sequence_length_fails_without_allocating_it() {
 }
 
 #[test]
+fn an_orientation_with_a_nan_or_an_infinity_is_refused_not_read_as_heading_zero() {
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for component in 0..4 {
+            let mut odom = Odometry { header: header(), ..Default::default() };
+            let o = &mut odom.pose.pose.orientation;
+            *[&mut o.x, &mut o.y, &mut o.z, &mut o.w][component] = bad;
+            let bytes = encode_cdr(&odom);
+            assert_eq!(decode(RosType::Odometry, Encoding::Cdr, &bytes), Err(DecodeError::NonFinite("pose")));
+            assert!(decode_odometry(Encoding::Cdr, &bytes).is_err());
+            let mut goal = PoseStamped { header: header(), ..Default::default() };
+            let o = &mut goal.pose.orientation;
+            *[&mut o.x, &mut o.y, &mut o.z, &mut o.w][component] = bad;
+            assert_eq!(
+                decode(RosType::PoseStamped, Encoding::Cdr, &encode_cdr(&goal)),
+                Err(DecodeError::NonFinite("pose"))
+            );
+        }
+    }
+}
+
+#[test]
+fn every_finite_orientation_has_a_finite_heading() {
+    // What lets the sampler check odometry without its heading and take the heading later:
+    // nalgebra's Euler angles give a finite yaw for every finite quaternion, the zero one
+    // (heading 0), tiny ones whose norm underflows, and huge ones whose norm overflows.
+    use rand::{Rng as _, SeedableRng as _};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(25);
+    let specials = [0.0, -0.0, 1.0, -1.0, 1e-300, 5e-324, 1e300, f64::MAX, -f64::MAX, f64::MIN_POSITIVE];
+    let pick = |rng: &mut rand_chacha::ChaCha8Rng| {
+        if rng.random_range(0..3) == 0 {
+            specials[rng.random_range(0..specials.len())]
+        } else {
+            rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-320..308))
+        }
+    };
+    for _ in 0..100_000 {
+        let q = Quaternion { x: pick(&mut rng), y: pick(&mut rng), z: pick(&mut rng), w: pick(&mut rng) };
+        assert!(q.yaw().is_finite(), "{q:?}");
+    }
+    // The zero quaternion, and pitch ±90° (gimbal lock), where the Euler angles take their other branches.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    for (x, y, z, w) in [(0.0, 0.0, 0.0, 0.0), (0.0, h, 0.0, h), (0.0, -h, 0.0, h)] {
+        assert!(Quaternion { x, y, z, w }.yaw().is_finite());
+    }
+}
+
+#[test]
+fn odometry_checked_on_arrival_is_decode_with_its_heading_taken_later() {
+    let mut odom = Odometry { header: header(), child_frame_id: "base_link".into(), ..Default::default() };
+    for (i, yaw) in [-3.0, -0.5, 0.0, 0.7, 3.1].into_iter().enumerate() {
+        odom.pose.pose.position = Vector3 { x: i as f64, y: -yaw, z: 0.1 };
+        odom.pose.pose.orientation = Quaternion::from_yaw(yaw);
+        for bytes in [encode_cdr(&odom), cdr::encode(&odom, cdr::Order::Big)] {
+            let Ok(Decoded::Odometry(whole)) = decode(RosType::Odometry, Encoding::Cdr, &bytes) else {
+                panic!("odometry {yaw}")
+            };
+            assert_eq!(decode_odometry(Encoding::Cdr, &bytes).map(|p| p.pose2()), Ok(whole));
+            for cut in 0..bytes.len() {
+                assert!(decode_odometry(Encoding::Cdr, &bytes[..cut]).is_err(), "cut {cut}");
+            }
+        }
+    }
+}
+
+#[test]
 fn a_nan_goal_is_refused() {
     let mut goal = PoseStamped { header: header(), ..Default::default() };
     goal.pose.position.x = f64::NAN;
