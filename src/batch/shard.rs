@@ -400,10 +400,10 @@ pub fn run_shard(job: &ShardJob<'_>, done: &(dyn Fn() + Sync)) -> Result<ShardRe
                 return Ok((row_of(l, fingerprint, Ok(row)), false));
             }
             let outcome = analyze_one(&l.path, job.profile, &|file, _info, analysis| {
-                let rec = row_of(l, fingerprint, Err(Unanalysed(String::new())));
-                let row = Row::new(file, rec.label.clone(), &analysis);
+                let row = Row::new(file, label(&l.path, job.options.label_depth), &analysis);
+                let rec = row_of(l, fingerprint, Ok(row.clone()));
                 parquet::write_ticks(&ticks, &analysis, &rec, &row)?;
-                Ok::<_, BatchError>(RecordingRow { outcome: Ok(row), ..rec })
+                Ok::<_, BatchError>(rec)
             });
             done();
             match outcome {
