@@ -322,17 +322,10 @@ pub fn range_image_shape(beams: usize) -> (usize, usize) {
 /// `None` when no window is left (fewer than 3 rows, every window holding an invalid return) or
 /// the range limits give no grey scale (not finite, or range_min ≥ range_max).
 pub fn range_image_variance(scan: &Scan) -> Option<f64> {
-    let (rmin, rmax) = (scan.range_min as f64, scan.range_max as f64);
-    if !(rmin.is_finite() && rmax.is_finite() && rmin < rmax) {
-        return None;
-    }
+    let scale = GreyScale::of(scan)?;
     let ranges = &scan.ranges;
     let (side, rows) = range_image_shape(ranges.len());
-    let scale = RANGE_IMAGE_GREY_MAX / (rmax - rmin);
-    let grey = |r: f32| {
-        let r = r as f64;
-        if r.is_finite() && r >= rmin && r <= rmax { (r - rmin) * scale } else { f64::NAN }
-    };
+    let grey = |r: f32| scale.grey(r).unwrap_or(f64::NAN);
     GREYS.with_borrow_mut(|greys| {
         // Each beam's grey once, where every window it is in read it again (nine times), for
         // three rows at a time (O(√beams) memory, whatever the scan); NaN marks an invalid
@@ -380,6 +373,35 @@ pub fn range_image_variance(scan: &Scan) -> Option<f64> {
             sigma * sigma
         })
     })
+}
+
+/// The range image's grey scale: a valid return r (finite, range_min ≤ r ≤ range_max) is the
+/// grey level 255·(r − range_min)/(range_max − range_min).
+#[derive(Clone, Copy)]
+struct GreyScale {
+    range_min: f64,
+    range_max: f64,
+    per_m: f64,
+}
+
+impl GreyScale {
+    /// The scan's scale; `None` where its limits give none (not finite, or range_min ≥
+    /// range_max).
+    fn of(scan: &Scan) -> Option<Self> {
+        let (range_min, range_max) = (scan.range_min as f64, scan.range_max as f64);
+        (range_min.is_finite() && range_max.is_finite() && range_min < range_max).then(|| Self {
+            range_min,
+            range_max,
+            per_m: RANGE_IMAGE_GREY_MAX / (range_max - range_min),
+        })
+    }
+
+    /// The grey level of range `r`, `None` for an invalid return.
+    fn grey(self, r: f32) -> Option<f64> {
+        let r = r as f64;
+        (r.is_finite() && r >= self.range_min && r <= self.range_max)
+            .then_some((r - self.range_min) * self.per_m)
+    }
 }
 
 /// What the grey rows keep between scans, entries: a hostile scan's are not kept for the rest of
@@ -628,17 +650,10 @@ mod tests {
     /// beam by beam, a beam's grey computed in every window that holds it. The form kept must
     /// give its value to the bit.
     fn range_image_variance_by_window(scan: &Scan) -> Option<f64> {
-        let (rmin, rmax) = (scan.range_min as f64, scan.range_max as f64);
-        if !(rmin.is_finite() && rmax.is_finite() && rmin < rmax) {
-            return None;
-        }
+        let scale = GreyScale::of(scan)?;
         let ranges = &scan.ranges;
         let (side, rows) = range_image_shape(ranges.len());
-        let scale = RANGE_IMAGE_GREY_MAX / (rmax - rmin);
-        let grey = |k: usize| {
-            let r = ranges[k] as f64;
-            (r.is_finite() && r >= rmin && r <= rmax).then_some((r - rmin) * scale)
-        };
+        let grey = |k: usize| scale.grey(ranges[k]);
         let mut total = 0.0;
         let mut windows = 0usize;
         for i in 1..rows.saturating_sub(1) {

@@ -377,10 +377,10 @@ fn planar_pose(pose: &Pose, what: &'static str) -> Result<PlanarPose, DecodeErro
     }
 }
 
-fn planar(pose: &Pose, what: &'static str) -> Result<Pose2, DecodeError> {
-    let p = planar_pose(pose, what)?.pose2();
-    if p.yaw.is_finite() { Ok(p) } else { Err(DecodeError::NonFinite(what)) }
-}
+/// The `float64`s of a `geometry_msgs/Pose` (position 3, orientation 4), and of a 6×6
+/// covariance: the fixed blocks the decoders check whole.
+const POSE: usize = 7;
+const COV: usize = 36;
 
 /// Decodes one payload of type `ty` in `encoding`, reduced to what the engine keeps.
 pub fn decode(ty: RosType, encoding: Encoding, data: &[u8]) -> Result<Decoded, DecodeError> {
@@ -395,8 +395,6 @@ pub fn decode_odometry(encoding: Encoding, data: &[u8]) -> Result<PlanarPose, De
 }
 
 fn odometry_pose<W: Wire>(body: &[u8]) -> Result<PlanarPose, DecodeError> {
-    const POSE: usize = 7;
-    const COV: usize = 36;
     let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
     let get = float64_block::<W>(body, used, POSE + COV + 6 + COV)?;
     planar_pose(&pose_block(get), "pose")
@@ -411,9 +409,8 @@ pub fn odometry_pose_variance(encoding: Encoding, data: &[u8]) -> Result<f64, De
 }
 
 fn pose_variance<W: Wire>(body: &[u8]) -> Result<f64, DecodeError> {
-    const POSE: usize = 7;
     let (_, used): (OdometryHead<W::Header>, usize) = W::read_prefix(body)?;
-    let get = float64_block::<W>(body, used, POSE + 36)?;
+    let get = float64_block::<W>(body, used, POSE + COV)?;
     let v = get(POSE) + get(POSE + 7) + get(POSE + 35);
     if v.is_finite() { Ok(v) } else { Err(DecodeError::NonFinite("pose.covariance")) }
 }
@@ -614,9 +611,10 @@ fn pose_block(get: impl Fn(usize) -> f64) -> Pose {
     }
 }
 
-/// A planar pose from a `geometry_msgs/Pose` block.
+/// A planar pose from a `geometry_msgs/Pose` block, its heading taken: finite, as the heading
+/// of every finite orientation is (`every_finite_orientation_has_a_finite_heading`).
 fn pose_from(get: impl Fn(usize) -> f64, what: &'static str) -> Result<Pose2, DecodeError> {
-    planar(&pose_block(get), what)
+    Ok(planar_pose(&pose_block(get), what)?.pose2())
 }
 
 fn locate<W: Wire>(body: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
@@ -648,14 +646,8 @@ fn locate<W: Wire>(body: &[u8]) -> Result<LocatedScan<'_>, DecodeError> {
 /// header (and the odometry's child frame id) every type but the scan is a fixed block of
 /// `float64`, so that block is checked whole and only the values kept are read.
 fn reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
-    // Pose (7), then for a covariance and a twist with its covariance: 36, 6 + 36.
-    const POSE: usize = 7;
-    const COV: usize = 36;
     match ty {
-        RosType::Odometry => {
-            let p = odometry_pose::<W>(body)?.pose2();
-            if p.yaw.is_finite() { Ok(Decoded::Odometry(p)) } else { Err(DecodeError::NonFinite("pose")) }
-        }
+        RosType::Odometry => Ok(Decoded::Odometry(odometry_pose::<W>(body)?.pose2())),
         RosType::Imu => {
             let (_, used): (W::Header, usize) = W::read_prefix(body)?;
             // Orientation (4) and its covariance (9), angular velocity (3) and its covariance

@@ -229,7 +229,7 @@ fn type_names_are_recognised_in_both_spellings() {
 fn old_reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError> {
     Ok(match ty {
         RosType::Odometry => {
-            Decoded::Odometry(planar(&read::<W, Odometry<W::Header>>(body)?.pose.pose, "pose")?)
+            Decoded::Odometry(planar_pose(&read::<W, Odometry<W::Header>>(body)?.pose.pose, "pose")?.pose2())
         }
         RosType::Imu => {
             let z = read::<W, Imu<W::Header>>(body)?.linear_acceleration.z;
@@ -239,11 +239,11 @@ fn old_reduce<W: Wire>(ty: RosType, body: &[u8]) -> Result<Decoded, DecodeError>
             Decoded::Imu { accel_z_m_per_s2: z }
         }
         RosType::PoseStamped => {
-            Decoded::Pose(planar(&read::<W, PoseStamped<W::Header>>(body)?.pose, "pose")?)
+            Decoded::Pose(planar_pose(&read::<W, PoseStamped<W::Header>>(body)?.pose, "pose")?.pose2())
         }
-        RosType::PoseWithCovarianceStamped => {
-            Decoded::Pose(planar(&read::<W, PoseWithCovarianceStamped<W::Header>>(body)?.pose.pose, "pose")?)
-        }
+        RosType::PoseWithCovarianceStamped => Decoded::Pose(
+            planar_pose(&read::<W, PoseWithCovarianceStamped<W::Header>>(body)?.pose.pose, "pose")?.pose2(),
+        ),
         RosType::LaserScan => unreachable!("compared in the test above"),
     })
 }
