@@ -231,12 +231,18 @@ impl LiveArgs {
     }
 }
 
+/// Why `--history` was refused: the text given.
+#[cfg(feature = "live")]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}: expected a number of seconds > 0")]
+pub(super) struct NotSeconds(String);
+
 /// `--history`: a number of seconds, finite and > 0.
 #[cfg(feature = "live")]
-pub(super) fn history_seconds(text: &str) -> Result<f64, String> {
+pub(super) fn history_seconds(text: &str) -> Result<f64, NotSeconds> {
     match text.trim().parse::<f64>() {
         Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
-        _ => Err(format!("{text}: expected a number of seconds > 0")),
+        _ => Err(NotSeconds(text.to_owned())),
     }
 }
 

@@ -102,16 +102,29 @@ pub(super) fn decompress_file(path: &Path, limit: u64) -> Result<(TempPath, u64)
     Ok((temp, total))
 }
 
+/// Why one message of a bag with compressed messages could not be decompressed: the message
+/// is skipped, and the first such reason is in the read's warning.
+#[derive(Debug, thiserror::Error)]
+pub(super) enum MessageDecompressError {
+    /// The payload does not start with zstd's magic number.
+    #[error("not a zstd frame, in a bag whose messages are compressed")]
+    NotZstd,
+    /// The frame decompresses to more than [`MAX_RECORD_BYTES`].
+    #[error("decompresses to more than {} MiB", MAX_RECORD_BYTES >> 20)]
+    TooLarge,
+    /// zstd refused the frame.
+    #[error("zstd: {0}")]
+    Zstd(std::io::Error),
+}
+
 /// Decompresses one message's zstd frame, at most [`MAX_RECORD_BYTES`].
-pub(super) fn decompress_message(data: &[u8]) -> Result<Vec<u8>, String> {
+pub(super) fn decompress_message(data: &[u8]) -> Result<Vec<u8>, MessageDecompressError> {
     if !data.starts_with(&ZSTD_MAGIC) {
-        return Err("not a zstd frame, in a bag whose messages are compressed".into());
+        return Err(MessageDecompressError::NotZstd);
     }
     match decompress(Codec::Zstd, data, MAX_RECORD_BYTES as u64) {
-        (out, _) if out.len() > MAX_RECORD_BYTES => {
-            Err(format!("decompresses to more than {} MiB", MAX_RECORD_BYTES >> 20))
-        }
+        (out, _) if out.len() > MAX_RECORD_BYTES => Err(MessageDecompressError::TooLarge),
         (out, None) => Ok(out),
-        (_, Some(e)) => Err(format!("zstd: {e}")),
+        (_, Some(e)) => Err(MessageDecompressError::Zstd(e)),
     }
 }

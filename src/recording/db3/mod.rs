@@ -223,6 +223,20 @@ fn open_listed(
     Ok((Db3File::open(path, path, size)?, None))
 }
 
+/// Why a row's message was skipped: the first is in the read's warning.
+#[derive(Debug, thiserror::Error)]
+enum Skip {
+    /// The data column holds another type.
+    #[error("its data is {0:?}, not a blob")]
+    NotABlob(rusqlite::types::Type),
+    /// SQLite could not give the column.
+    #[error("{0}")]
+    Row(rusqlite::Error),
+    /// A compressed message that does not decompress.
+    #[error("{0}")]
+    Decompress(compression::MessageDecompressError),
+}
+
 /// A file's rows of the wanted topics, read in timestamp order.
 struct Cursor<'s, 'c> {
     /// Index into the recording's files.
@@ -236,7 +250,7 @@ struct Cursor<'s, 'c> {
     last_ns: Option<u64>,
     /// Messages skipped (a payload that is not a blob or does not decompress), and the first.
     skipped: u64,
-    first_skip: Option<(u64, usize, String)>,
+    first_skip: Option<(u64, usize, Skip)>,
 }
 
 enum State<'s, 'c> {
@@ -321,8 +335,8 @@ impl Cursor<'_, '_> {
         let Some(row) = rows.get() else { return };
         let payload = match row.get_ref(2) {
             Ok(ValueRef::Blob(b) | ValueRef::Text(b)) => Ok(b),
-            Ok(other) => Err(format!("its data is {:?}, not a blob", other.data_type())),
-            Err(e) => Err(e.to_string()),
+            Ok(other) => Err(Skip::NotABlob(other.data_type())),
+            Err(e) => Err(Skip::Row(e)),
         };
         let decompressed;
         let data = match payload {
@@ -331,7 +345,7 @@ impl Cursor<'_, '_> {
                     decompressed = d;
                     Ok(decompressed.as_slice())
                 }
-                Err(why) => Err(why),
+                Err(why) => Err(Skip::Decompress(why)),
             },
             other => other,
         };
