@@ -6,7 +6,7 @@
 //! | what | bound | how |
 //! | --- | --- | --- |
 //! | a record, chunk or message, decompressed | [`MAX_RECORD_BYTES`] | checked before anything is allocated; decompression stops at the size claimed (`bounded`) |
-//! | decompressed chunks held at once by one read | [`HELD_CHUNK_BYTES`], or a single chunk larger than that alone | MCAP chunks are decompressed in batches that fit, however many cores there are; a bag's overlapping chunks are merged within it, and one that does not fit is skipped with a warning |
+//! | decompressed chunks held at once by one read | [`HELD_CHUNK_BYTES`], or a single chunk larger than that alone | MCAP chunks are read ahead of their delivery only as far as fits, however many cores there are; a bag's overlapping chunks are merged within it, and one that does not fit is skipped with a warning |
 //! | a chunk decompressed | once per read, however often an index names it | MCAP chunk indexes and bag chunk infos are de-duplicated by offset, checked against the file's size, and an entry that overlaps another chunk is skipped |
 //! | topics, MCAP channels, bag connections, `.db3` topics | [`MAX_TOPICS`] per recording | a recording that lists more is refused at open; below it, topics are found by hash map, never by a search per topic |
 //! | `metadata.yaml` | [`MAX_METADATA_BYTES`] | read no further |

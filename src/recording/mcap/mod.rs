@@ -2,18 +2,19 @@
 //!
 //! An indexed file (one with a summary and chunk indexes, as `ros2 bag record` writes) is read
 //! through its chunk index: chunks holding none of the wanted channels are skipped without being
-//! read, the rest are decompressed in parallel batches and their messages delivered in log-time
-//! order. What can run on the pool does (each chunk read, decompressed in one call, CRC-checked,
-//! its message records found and sorted), so that the delivering thread only merges the chunks'
-//! sorted messages and hands them on; chunk buffers are reused from chunk to chunk
-//! ([`ChunkBuffers`]). The index is checked at open: each chunk is listed once (an entry repeating an offset
-//! is dropped), inside the file, and overlapping no other; a batch holds no more decompressed
-//! bytes than [`HELD_CHUNK_BYTES`] allows, whatever the number of cores (see
-//! [`super::budget`]). A file without a usable summary (unindexed, or truncated before its
-//! footer) is read front to back, and its topics are learnt by a first pass at open. The record
-//! layer under both (summary, records, chunks) is in `record_layer`, which says why it is
-//! not the `mcap` crate's.
+//! read, the rest are read in parallel and their messages delivered in log-time order. What can
+//! run beside the delivery does (each chunk read, decompressed in one call, CRC-checked, its
+//! message records found and sorted), so that the delivering thread only merges the chunks'
+//! sorted messages and hands them on, and reads chunks itself while the next is not read yet
+//! (`pipeline`, which keeps what is read and not yet delivered within [`HELD_CHUNK_BYTES`],
+//! whatever the number of cores: see [`super::budget`]); chunk buffers are reused from chunk to
+//! chunk ([`ChunkBuffers`]). The index is checked at open: each chunk is listed once (an entry
+//! repeating an offset is dropped), inside the file, and overlapping no other. A file without
+//! a usable summary (unindexed, or truncated before its footer) is read front to back, and its
+//! topics are learnt by a first pass at open. The record layer under both (summary, records,
+//! chunks) is in `record_layer`, which says why it is not the `mcap` crate's.
 
+mod pipeline;
 mod record_layer;
 
 use std::collections::{BTreeMap, HashMap};
@@ -21,8 +22,8 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use mcap::records::{ChunkIndex, Record};
-use rayon::prelude::*;
 
+use self::pipeline::Pipeline;
 use self::record_layer::{
     McapDamage, codec_of, decompress_chunk, decompress_chunk_into, linear_pass, parse_checked, read_summary,
     schema_of, walk_records,
@@ -302,31 +303,6 @@ fn chunk_cost(c: &ChunkIndex) -> u64 {
     c.uncompressed_size.max(c.chunk_length).saturating_add(compressed)
 }
 
-/// `todo` cut into batches of at most `most` chunks and half of [`HELD_CHUNK_BYTES`] each (a
-/// chunk larger than that is a batch alone), in order: a batch is delivered while the next is
-/// decompressed, and the two together stay within the budget. Small batches keep both sides
-/// busy: the first batch is decompressed with nothing to deliver, and the last delivered with
-/// nothing to decompress (with batches of up to 128 MiB, an hour's 254 MB of records were three
-/// batches, so most of a read had one side idle; benches/README.md has the figures).
-fn batches<'a>(todo: &[&'a ChunkIndex], most: usize) -> Vec<Vec<&'a ChunkIndex>> {
-    let mut out: Vec<Vec<&ChunkIndex>> = Vec::new();
-    let mut cost = 0u64;
-    for &c in todo {
-        let this = chunk_cost(c);
-        match out.last_mut() {
-            Some(batch) if batch.len() < most && cost.saturating_add(this) <= HELD_CHUNK_BYTES / 2 => {
-                batch.push(c);
-                cost += this;
-            }
-            _ => {
-                out.push(vec![c]);
-                cost = this;
-            }
-        }
-    }
-    out
-}
-
 /// A message in a decompressed chunk, waiting to be delivered in log-time order. Its payload is
 /// not copied out: it is `start..end` of its chunk's records (a chunk is at most
 /// [`MAX_RECORD_BYTES`], so `u32` offsets).
@@ -490,7 +466,7 @@ struct Deliver<'r> {
     sink: &'r mut dyn FnMut(RawMessage<'_>),
 }
 
-/// The chunks read and not yet wholly delivered, merged by log time across batches.
+/// The chunks read and not yet wholly delivered, merged by log time.
 ///
 /// Each chunk's messages come sorted, and chunks are added in the order of their first message,
 /// so a merge of them gives what a stable sort of all of them would: by log time, then chunk,
@@ -508,11 +484,11 @@ struct Merge {
 }
 
 impl Merge {
-    /// Adds a batch's chunks, each with its first message's log time in the index and its
+    /// Adds chunks read, each with its first message's log time in the index and its
     /// cost, and a warning for each chunk that could not be read.
     fn add(
         &mut self,
-        batch: Vec<(u64, u64, Result<ReadChunk, McapDamage>)>,
+        batch: impl IntoIterator<Item = (u64, u64, Result<ReadChunk, McapDamage>)>,
         path: &Path,
         to: &mut Deliver<'_>,
     ) {
@@ -640,48 +616,40 @@ impl McapFile {
             })
             .collect();
         todo.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
-        let groups = batches(&todo, 2 * rayon::current_num_threads().max(2));
-        let cost = |group: &[&ChunkIndex]| group.iter().map(|c| chunk_cost(c)).sum::<u64>();
+        // This thread reads chunks too (see `pipeline`): one helper fewer than the pool's
+        // threads keeps every core busy with no two threads on one. Two chunks ahead per
+        // thread, as many as the batches of the reader before, kept the cores busy there.
+        let threads = rayon::current_num_threads().max(1);
+        let helpers = (threads - 1).min(todo.len());
         let buffers = ChunkBuffers::default();
-        let read_group = |group: &[&ChunkIndex]| -> Vec<(u64, u64, Result<ReadChunk, McapDamage>)> {
-            group
-                .par_iter()
-                .map(|c| {
-                    (c.message_start_time, chunk_cost(c), read_chunk(&file, self.size, c, wanted, &buffers))
-                })
-                .collect()
+        let cost = |c: &&ChunkIndex| chunk_cost(c);
+        let read = |c: &&ChunkIndex| {
+            (c.message_start_time, chunk_cost(c), read_chunk(&file, self.size, c, wanted, &buffers))
         };
+        let pipeline = Pipeline::new(&todo, &cost, HELD_CHUNK_BYTES, 2 * threads);
         let mut merge = Merge::default();
         let mut to = Deliver { info, buffers: &buffers, outcome, sink };
-        // Each batch is decompressed on the pool while what is final of those before it is
-        // delivered here, when the chunks held and the batch fit in the budget together.
-        let mut ready = groups.first().map(|g| read_group(g));
-        for i in 0..groups.len() {
-            merge.add(ready.take().unwrap_or_default(), &self.path, &mut to);
-            let mut next = None;
-            let next_group = groups.get(i + 1);
-            // No chunk after this batch has a message before its first message's log time.
-            let final_before = next_group.map(|g| g[0].message_start_time);
-            let overlap =
-                next_group.is_some_and(|g| merge.held_cost.saturating_add(cost(g)) <= HELD_CHUNK_BYTES);
-            rayon::in_place_scope(|s| {
-                if let Some(group) = next_group.filter(|_| overlap) {
-                    let (next, read_group) = (&mut next, &read_group);
-                    s.spawn(move |_| *next = Some(read_group(group)));
-                }
-                merge.deliver(final_before, &mut to);
-            });
-            if let Some(group) = next_group.filter(|_| !overlap) {
-                // Chunks still held (overlapping later ones in time) and the next batch do not
-                // fit together: what is held goes now, in order among itself, as when a batch
-                // was the unit of the merge.
-                if merge.held_cost.saturating_add(cost(group)) > HELD_CHUNK_BYTES {
-                    merge.deliver(None, &mut to);
-                }
-                next = Some(read_group(group));
+        rayon::in_place_scope(|s| {
+            for _ in 0..helpers {
+                s.spawn(|_| pipeline.help(&read));
             }
-            ready = next;
-        }
+            let _stop = pipeline.stop_when_dropped();
+            for k in 0..todo.len() {
+                // Chunks still held (overlapping later ones in time) leave no room for the next:
+                // what is held goes now, in order among itself.
+                let mut make_room = |p: &Pipeline<'_, &ChunkIndex, _>| {
+                    let held = merge.held_cost;
+                    merge.deliver(None, &mut to);
+                    p.release(held.saturating_sub(merge.held_cost));
+                };
+                let Some(chunk) = pipeline.next_read(k, &read, &mut make_room) else { break };
+                let held = merge.held_cost.saturating_add(chunk.1);
+                merge.add([chunk], &self.path, &mut to);
+                // No chunk after this one has a message before its first message's log time.
+                merge.deliver(todo.get(k + 1).map(|c| c.message_start_time), &mut to);
+                pipeline.release(held.saturating_sub(merge.held_cost));
+            }
+        });
         merge.deliver(None, &mut to);
         Ok(())
     }
