@@ -5,14 +5,13 @@
 //! read by the thread that took it. Taking a chunk reserves its cost; the delivering thread
 //! gives the cost back ([`Pipeline::release`]) once the chunk is wholly delivered, so what has
 //! been taken and not given back never exceeds the budget (a chunk costlier than the whole
-//! budget is taken alone), and none more than a few past the one being delivered. The
-//! delivering thread asks for each chunk in turn
-//! ([`Pipeline::next_read`]): while that chunk is not read yet it reads the next one itself
-//! rather than wait, so that the read keeps as many threads busy as the pool has, with none
-//! waiting for a core's share; and it never waits for the budget, which only it gives back.
-//! Helpers ([`Pipeline::help`]) run from the first chunk to the last without a barrier: an
-//! earlier reader stopped at each batch of chunks, and woke a sleeping pool thread for the
-//! next, which cost more than the batch's delivery on two cores (benches/README.md).
+//! budget is taken alone), and no chunk is taken more than a few past the one being delivered.
+//! The delivering thread asks for each chunk in turn ([`Pipeline::next_read`]): while that chunk
+//! is not read yet it reads the next one itself rather than wait, so that the read keeps as many
+//! threads busy as the pool has, with none waiting for a core's share; and it never waits for
+//! the budget, which only it gives back. Helpers ([`Pipeline::help`]) run from the first chunk
+//! to the last without a barrier: the reader before this one stopped at each batch of chunks
+//! and woke a sleeping pool thread for the next (benches/README.md has what that cost).
 //!
 //! Hand-written because what it does is the budget: rayon's parallel iterators and channels
 //! know no cost of what is in flight, and a bounded channel counts items, not bytes.
