@@ -475,46 +475,47 @@ struct Deliver<'r> {
 /// comparison or two.
 #[derive(Default)]
 struct Merge {
-    /// Chunk number (in the order added) → its records, messages and cost, until delivered.
+    /// Chunk number (in the order added) → its records, messages and cost to the read budget
+    /// ([`chunk_cost`]), until delivered.
     held: Vec<Option<(ReadChunk, u64)>>,
-    /// What the chunks held cost the read budget, bytes ([`chunk_cost`]).
-    held_cost: u64,
     /// (log time, chunk number, place in the chunk) of each held chunk's next message.
     heads: std::collections::BinaryHeap<std::cmp::Reverse<(u64, usize, usize)>>,
 }
 
 impl Merge {
-    /// Adds chunks read, each with its first message's log time in the index and its
-    /// cost, and a warning for each chunk that could not be read.
+    /// Adds the chunk `index` lists, as it was read (a warning when it could not be), and
+    /// returns its cost if it is done with at once (no wanted message, or damaged), else 0.
     fn add(
         &mut self,
-        batch: impl IntoIterator<Item = (u64, u64, Result<ReadChunk, McapDamage>)>,
+        index: &ChunkIndex,
+        read: Result<ReadChunk, McapDamage>,
         path: &Path,
         to: &mut Deliver<'_>,
-    ) {
-        for (start_ns, cost, result) in batch {
-            match result {
-                // A chunk with no wanted message (its index listed none) is done with at once.
-                Ok((records, messages)) if messages.is_empty() => to.buffers.give(records),
-                Ok(chunk) => {
-                    let c = self.held.len();
-                    self.heads.push(std::cmp::Reverse((chunk.1[0].log_time_ns, c, 0)));
-                    self.held.push(Some((chunk, cost)));
-                    self.held_cost = self.held_cost.saturating_add(cost);
-                }
-                Err(reason) => to.outcome.warnings.push(Warning {
-                    file: path.to_owned(),
-                    topic: None,
-                    time_s: Some(start_ns as f64 * 1e-9),
-                    message: format!("skipped a damaged chunk: {reason}"),
-                }),
+    ) -> u64 {
+        let cost = chunk_cost(index);
+        match read {
+            // A chunk with no wanted message (its index listed none) is done with at once.
+            Ok((records, messages)) if messages.is_empty() => to.buffers.give(records),
+            Ok(chunk) => {
+                let c = self.held.len();
+                self.heads.push(std::cmp::Reverse((chunk.1[0].log_time_ns, c, 0)));
+                self.held.push(Some((chunk, cost)));
+                return 0;
             }
+            Err(reason) => to.outcome.warnings.push(Warning {
+                file: path.to_owned(),
+                topic: None,
+                time_s: Some(index.message_start_time as f64 * 1e-9),
+                message: format!("skipped a damaged chunk: {reason}"),
+            }),
         }
+        cost
     }
 
     /// Delivers, in order, the messages held before `final_before` (all of them for `None`),
-    /// and gives back the buffer of each chunk wholly delivered.
-    fn deliver(&mut self, final_before: Option<u64>, to: &mut Deliver<'_>) {
+    /// gives back the buffer of each chunk wholly delivered, and returns what those chunks cost.
+    fn deliver(&mut self, final_before: Option<u64>, to: &mut Deliver<'_>) -> u64 {
+        let mut freed = 0u64;
         while let Some(mut top) = self.heads.peek_mut() {
             let std::cmp::Reverse((t, c, k)) = *top;
             if final_before.is_some_and(|f| t >= f) {
@@ -540,12 +541,13 @@ impl Merge {
                 data,
             });
             if last {
-                self.held_cost = self.held_cost.saturating_sub(cost);
+                freed = freed.saturating_add(cost);
                 if let Some(((records, _), _)) = self.held[c].take() {
                     to.buffers.give(records);
                 }
             }
         }
+        freed
     }
 }
 
@@ -623,9 +625,7 @@ impl McapFile {
         let helpers = (threads - 1).min(todo.len());
         let buffers = ChunkBuffers::default();
         let cost = |c: &&ChunkIndex| chunk_cost(c);
-        let read = |c: &&ChunkIndex| {
-            (c.message_start_time, chunk_cost(c), read_chunk(&file, self.size, c, wanted, &buffers))
-        };
+        let read = |c: &&ChunkIndex| read_chunk(&file, self.size, c, wanted, &buffers);
         let pipeline = Pipeline::new(&todo, &cost, HELD_CHUNK_BYTES, 2 * threads);
         let mut merge = Merge::default();
         let mut to = Deliver { info, buffers: &buffers, outcome, sink };
@@ -634,20 +634,15 @@ impl McapFile {
                 s.spawn(|_| pipeline.help(&read));
             }
             let _stop = pipeline.stop_when_dropped();
-            for k in 0..todo.len() {
+            for (k, index) in todo.iter().enumerate() {
                 // Chunks still held (overlapping later ones in time) leave no room for the next:
                 // what is held goes now, in order among itself.
-                let mut make_room = |p: &Pipeline<'_, &ChunkIndex, _>| {
-                    let held = merge.held_cost;
-                    merge.deliver(None, &mut to);
-                    p.release(held.saturating_sub(merge.held_cost));
-                };
+                let mut make_room = |p: &Pipeline<'_, _, _>| p.release(merge.deliver(None, &mut to));
                 let Some(chunk) = pipeline.next_read(k, &read, &mut make_room) else { break };
-                let held = merge.held_cost.saturating_add(chunk.1);
-                merge.add([chunk], &self.path, &mut to);
+                let done = merge.add(index, chunk, &self.path, &mut to);
                 // No chunk after this one has a message before its first message's log time.
-                merge.deliver(todo.get(k + 1).map(|c| c.message_start_time), &mut to);
-                pipeline.release(held.saturating_sub(merge.held_cost));
+                let delivered = merge.deliver(todo.get(k + 1).map(|c| c.message_start_time), &mut to);
+                pipeline.release(done.saturating_add(delivered));
             }
         });
         merge.deliver(None, &mut to);
